@@ -1,0 +1,9 @@
+//! sandswim: robots that swim through sand — a URDF multibody (rapier) in a granular medium
+//! (DEM of Hertz–Coulomb spheres, or resistive force theory).
+
+pub mod error;
+pub mod math;
+pub mod medium;
+pub mod robot;
+
+pub use error::{Error, Result};

@@ -1,0 +1,1 @@
+//! Discrete element model of a granular bed (being written).

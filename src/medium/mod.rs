@@ -1,0 +1,84 @@
+//! The medium the robot moves in. Vacuum, a rigid floor, DEM and RFT all answer the same
+//! question — "given these link states, what wrench acts on each link?" — so the robot,
+//! controllers, metrics and outputs never know which medium they talk to.
+
+use crate::error::Result;
+use crate::math::{Pose, Vector};
+use parry3d_f64::shape::SharedShape;
+
+/// Kinematic state of one robot link, world frame, as the medium sees it.
+#[derive(Clone, Copy, Debug)]
+pub struct LinkState {
+    /// Pose of the link frame (the URDF link frame) in the world.
+    pub pose: Pose,
+    /// World position of the link's centre of mass.
+    pub com: Vector,
+    /// Linear velocity of the centre of mass.
+    pub linvel: Vector,
+    /// Angular velocity (world frame).
+    pub angvel: Vector,
+}
+
+impl LinkState {
+    /// Velocity of the material point of the link at world position `p`.
+    pub fn point_velocity(&self, p: Vector) -> Vector {
+        self.linvel + self.angvel.cross(p - self.com)
+    }
+}
+
+/// Collision geometry of one link: shapes posed in the link frame.
+#[derive(Clone)]
+pub struct LinkShapes {
+    pub name: String,
+    pub shapes: Vec<(Pose, SharedShape)>,
+}
+
+/// Force and torque on a link; the torque is about the link's centre of mass, world frame.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Wrench {
+    pub force: Vector,
+    pub torque: Vector,
+}
+
+impl Wrench {
+    pub const ZERO: Wrench = Wrench {
+        force: Vector::ZERO,
+        torque: Vector::ZERO,
+    };
+
+    /// Adds force `f` acting at world point `p` on a link whose centre of mass is `com`.
+    pub fn add_force_at(&mut self, f: Vector, p: Vector, com: Vector) {
+        self.force += f;
+        self.torque += (p - com).cross(f);
+    }
+}
+
+/// A medium: computes one wrench per link and advances its own state.
+///
+/// Per step the simulation calls `link_wrenches` with the links' state at time t (the medium
+/// stores the reactions on itself), steps the robot, then calls `advance`.
+pub trait Medium: Send {
+    /// Scene keyword of this medium ("vacuum", "floor", "dem", "rft").
+    fn kind(&self) -> &'static str;
+
+    /// Wrench on every link at time `time`. `out` has one entry per link and is zeroed by
+    /// the caller.
+    fn link_wrenches(
+        &mut self,
+        time: f64,
+        links: &[LinkState],
+        shapes: &[LinkShapes],
+        out: &mut [Wrench],
+    ) -> Result<()>;
+
+    /// Advances the medium's own state by `dt` (DEM integrates its particles).
+    fn advance(&mut self, _dt: f64) -> Result<()> {
+        Ok(())
+    }
+
+    /// Number of simulated particles (0 for continuum media).
+    fn particle_count(&self) -> usize {
+        0
+    }
+}
+pub mod dem;

@@ -1,0 +1,132 @@
+//! A validated, engine-independent description of a robot: what the URDF loader produces and
+//! the multibody builder consumes. Fixed joints are already merged away, so every joint here
+//! moves.
+
+use crate::math::{Pose, Vector};
+use parry3d_f64::math::Matrix;
+use parry3d_f64::shape::SharedShape;
+use std::path::PathBuf;
+
+/// A whole robot: a tree of links rooted at `links[0]`, which floats free in the world.
+#[derive(Clone, Debug)]
+pub struct RobotModel {
+    /// The `<robot name>`.
+    pub name: String,
+    /// The file it was loaded from.
+    pub source: PathBuf,
+    /// Links in topological order: every joint's parent index is smaller than its child index.
+    pub links: Vec<LinkModel>,
+    /// Moving joints; `joints[k].child == k + 1` (link 0 is the root).
+    pub joints: Vec<JointModel>,
+    /// Things the user should know about how the file was read (merged links, convex hulls,
+    /// defaults applied). Printed by `sandswim check`.
+    pub notes: Vec<String>,
+}
+
+/// One rigid body of the robot.
+#[derive(Clone, Debug)]
+pub struct LinkModel {
+    pub name: String,
+    /// Mass in kg (> 0).
+    pub mass: f64,
+    /// Centre of mass in the link frame.
+    pub com: Vector,
+    /// Inertia tensor about the centre of mass, in link-frame axes (kg·m²), symmetric positive
+    /// definite.
+    pub inertia: Matrix,
+    /// Collision shapes in the link frame.
+    pub shapes: Vec<ShapeModel>,
+    /// Names of links merged into this one through fixed joints.
+    pub merged: Vec<String>,
+}
+
+/// One collision shape of a link.
+#[derive(Clone, Debug)]
+pub struct ShapeModel {
+    /// Pose of the shape's own frame in the link frame (URDF `<collision><origin>`).
+    pub pose: Pose,
+    pub geometry: Geometry,
+}
+
+/// Collision geometry in URDF conventions (cylinder and capsule axes along the shape's z).
+#[derive(Clone, Debug)]
+pub enum Geometry {
+    Box {
+        /// Full edge lengths (URDF `size`).
+        size: Vector,
+    },
+    Cylinder {
+        radius: f64,
+        length: f64,
+    },
+    Sphere {
+        radius: f64,
+    },
+    Capsule {
+        radius: f64,
+        /// Length of the cylindrical part between the hemisphere centres.
+        length: f64,
+    },
+    /// Convex hull of a mesh file's vertices (already scaled), in the shape frame.
+    ConvexMesh { points: Vec<Vector>, file: PathBuf },
+}
+
+/// Kind of a moving joint.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum JointKind {
+    Revolute,
+    Continuous,
+    Prismatic,
+}
+
+/// A moving joint between `parent` and `child` (indices into `RobotModel::links`).
+#[derive(Clone, Debug)]
+pub struct JointModel {
+    pub name: String,
+    pub kind: JointKind,
+    pub parent: usize,
+    pub child: usize,
+    /// Pose of the joint frame (= child link frame at zero displacement) in the parent's link
+    /// frame (URDF `<origin>`), composed with any fixed joints merged on the parent side.
+    pub origin: Pose,
+    /// Unit joint axis in the joint frame.
+    pub axis: Vector,
+    /// Position limits (rad or m); `None` for continuous joints.
+    pub limits: Option<(f64, f64)>,
+    /// Actuator effort limit (N·m or N) from `<limit effort>`; > 0.
+    pub effort: f64,
+    /// Actuator speed limit (rad/s or m/s) from `<limit velocity>`; > 0.
+    pub velocity: f64,
+    /// Viscous joint damping from `<dynamics damping>` (N·m·s/rad), default 0.
+    pub damping: f64,
+    /// Coulomb joint friction from `<dynamics friction>` (N·m), default 0.
+    pub friction: f64,
+}
+
+impl Geometry {
+    /// The parry shape of this geometry, in the shape's own frame with URDF axis conventions
+    /// (parry's cylinders and capsules run along y; URDF's along z).
+    pub fn shared_shape(&self) -> Option<SharedShape> {
+        Some(match self {
+            Geometry::Box { size } => SharedShape::cuboid(size.x / 2.0, size.y / 2.0, size.z / 2.0),
+            Geometry::Sphere { radius } => SharedShape::ball(*radius),
+            Geometry::Capsule { radius, length } => SharedShape::capsule_z(length / 2.0, *radius),
+            Geometry::Cylinder { radius, length } => {
+                let cyl = SharedShape::cylinder(length / 2.0, *radius);
+                // Rotate parry's y-axis cylinder onto z.
+                let rot = Pose::from_rotation(crate::math::Rotation::from_rotation_x(
+                    std::f64::consts::FRAC_PI_2,
+                ));
+                SharedShape::compound(vec![(rot, cyl)])
+            }
+            Geometry::ConvexMesh { points, .. } => SharedShape::convex_hull(points)?,
+        })
+    }
+}
+
+impl RobotModel {
+    /// Total mass in kg.
+    pub fn total_mass(&self) -> f64 {
+        self.links.iter().map(|l| l.mass).sum()
+    }
+}
