@@ -7,3 +7,7 @@ pub mod medium;
 pub mod robot;
 
 pub use error::{Error, Result};
+pub mod control;
+pub mod scene;
+pub mod sim;
+pub mod metrics;

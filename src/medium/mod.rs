@@ -2,6 +2,11 @@
 //! question — "given these link states, what wrench acts on each link?" — so the robot,
 //! controllers, metrics and outputs never know which medium they talk to.
 
+pub mod contact_law;
+pub mod dem;
+pub mod floor;
+pub mod vacuum;
+
 use crate::error::Result;
 use crate::math::{Pose, Vector};
 use parry3d_f64::shape::SharedShape;
@@ -81,4 +86,3 @@ pub trait Medium: Send {
         0
     }
 }
-pub mod dem;

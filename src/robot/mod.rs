@@ -1,6 +1,10 @@
 //! The robot: URDF → validated model → rapier multibody, servos, joint read-out.
 
 pub mod model;
+pub mod multibody;
+pub mod servo;
 pub mod urdf;
 
 pub use model::{Geometry, JointKind, JointModel, LinkModel, RobotModel, ShapeModel};
+pub use multibody::{MotorCommand, RobotBody, StartPose};
+pub use servo::{Servo, ServoCommand, ServoParams};

@@ -1,0 +1,86 @@
+//! A rigid horizontal floor at height `height_m`: every contact point parry finds between a
+//! link's collision shape and the plane is a Hertz–Coulomb contact of the paper's form
+//! (`contact_law`), with the overlap δ the point's penetration depth.
+
+use super::contact_law::HertzCoulomb;
+use super::{LinkShapes, LinkState, Medium, Wrench};
+use crate::error::Result;
+use crate::math::{Pose, Vector};
+use parry3d_f64::query::{
+    ContactManifold, ContactManifoldsWorkspace, DefaultQueryDispatcher, PersistentQueryDispatcher,
+};
+use parry3d_f64::shape::HalfSpace;
+
+/// Rigid floor medium.
+pub struct Floor {
+    pub height_m: f64,
+    pub law: HertzCoulomb,
+    plane: HalfSpace,
+    manifolds: Vec<ContactManifold<(), ()>>,
+}
+
+impl Floor {
+    pub fn new(height_m: f64, law: HertzCoulomb) -> Self {
+        Floor {
+            height_m,
+            law,
+            plane: HalfSpace::new(Vector::Z),
+            manifolds: Vec::new(),
+        }
+    }
+}
+
+impl Medium for Floor {
+    fn kind(&self) -> &'static str {
+        "floor"
+    }
+
+    fn link_wrenches(
+        &mut self,
+        _time: f64,
+        links: &[LinkState],
+        shapes: &[LinkShapes],
+        out: &mut [Wrench],
+    ) -> Result<()> {
+        let plane_pose = Pose::translation(0.0, 0.0, self.height_m);
+        for ((link, shape), wrench) in links.iter().zip(shapes).zip(out.iter_mut()) {
+            for (local, s) in &shape.shapes {
+                let world = link.pose * *local;
+                // Quick reject: the shape's lowest point is above the floor.
+                if s.compute_aabb(&world).mins.z > self.height_m {
+                    continue;
+                }
+                let pos12 = plane_pose.inv_mul(&world);
+                self.manifolds.clear();
+                // A fresh workspace per pair: parry's is per shape pair, not per medium.
+                let mut workspace: Option<ContactManifoldsWorkspace> = None;
+                if DefaultQueryDispatcher
+                    .contact_manifolds(
+                        &pos12,
+                        &self.plane,
+                        s.as_ref(),
+                        0.0,
+                        &mut self.manifolds,
+                        &mut workspace,
+                    )
+                    .is_err()
+                {
+                    continue;
+                }
+                for m in &self.manifolds {
+                    for c in &m.points {
+                        if c.dist >= 0.0 {
+                            continue;
+                        }
+                        // Contact point on the shape, in the world.
+                        let p = world.transform_point(c.local_p2);
+                        let v = link.point_velocity(p);
+                        let f = self.law.force(-c.dist, Vector::Z, v);
+                        wrench.add_force_at(f, p, link.com);
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,25 @@
+//! No medium at all: the robot only feels gravity (if the scene sets any) and its motors.
+//! A gait in vacuum must not swim: the test of momentum conservation.
+
+use super::{LinkShapes, LinkState, Medium, Wrench};
+use crate::error::Result;
+
+/// The empty medium.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Vacuum;
+
+impl Medium for Vacuum {
+    fn kind(&self) -> &'static str {
+        "vacuum"
+    }
+
+    fn link_wrenches(
+        &mut self,
+        _time: f64,
+        _links: &[LinkState],
+        _shapes: &[LinkShapes],
+        _out: &mut [Wrench],
+    ) -> Result<()> {
+        Ok(())
+    }
+}

@@ -1,0 +1,168 @@
+//! Swimming metrics: forward speed over whole wave cycles after the ramp-in, wave speed,
+//! wave efficiency η, body lengths per cycle, joint tracking.
+//!
+//! Definitions (also in the README):
+//! * forward speed v = (COM(t_b) − COM(t_a))·ê / (t_b − t_a), ê the initial heading, t_a the
+//!   first cycle boundary at or after the ramp-in, t_b the last cycle boundary before the end
+//!   (cycle boundaries at t = k/f). Needs at least one whole cycle.
+//! * wave speed v_w = f·λ, λ the body wavelength along the direction of travel
+//!   (`control::wave::shape`).
+//! * η = v / v_w; body lengths per cycle = v / (f·L), L the body length.
+//! * joint tracking rms: rms over joints and steps with t ≥ ramp end of (controller target −
+//!   actual angle).
+
+use crate::math::Vector;
+
+/// Gait parameters the metrics need.
+#[derive(Clone, Copy, Debug)]
+pub struct GaitInfo {
+    pub frequency_hz: f64,
+    pub wavelength_m: f64,
+    pub ramp_s: f64,
+}
+
+/// Accumulates metrics during a run.
+#[derive(Clone, Debug)]
+pub struct Metrics {
+    gait: Option<GaitInfo>,
+    heading: Vector,
+    start_com: Option<Vector>,
+    last_com: Vector,
+    /// COM at cycle boundaries after the ramp-in: (time, COM).
+    boundaries: Vec<(f64, Vector)>,
+    next_boundary: f64,
+    tracking_sq: f64,
+    tracking_n: u64,
+    torque_abs_sum: f64,
+    power_sum: f64,
+    power_n: u64,
+}
+
+/// Final numbers.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct MetricsReport {
+    pub forward_speed_m_s: Option<f64>,
+    pub lateral_speed_m_s: Option<f64>,
+    pub vertical_speed_m_s: Option<f64>,
+    pub wave_speed_m_s: Option<f64>,
+    pub eta: Option<f64>,
+    pub body_lengths_per_cycle: Option<f64>,
+    pub com_displacement_m: [f64; 3],
+    pub joint_tracking_rms_rad: Option<f64>,
+    pub mean_abs_torque_n_m: Option<f64>,
+    pub mean_mechanical_power_w: Option<f64>,
+    pub cycles_measured: usize,
+}
+
+impl Metrics {
+    pub fn new(gait: Option<GaitInfo>, heading_rad: f64) -> Self {
+        let next_boundary = gait
+            .map(|g| (g.ramp_s * g.frequency_hz - 1e-9).ceil().max(0.0) / g.frequency_hz)
+            .unwrap_or(f64::INFINITY);
+        Metrics {
+            gait,
+            heading: Vector::new(heading_rad.cos(), heading_rad.sin(), 0.0),
+            start_com: None,
+            last_com: Vector::ZERO,
+            boundaries: Vec::new(),
+            next_boundary,
+            tracking_sq: 0.0,
+            tracking_n: 0,
+            torque_abs_sum: 0.0,
+            power_sum: 0.0,
+            power_n: 0,
+        }
+    }
+
+    /// Records the COM at time `t` (call once before the first step and after every step).
+    pub fn record_com(&mut self, t: f64, com: Vector) {
+        if self.start_com.is_none() {
+            self.start_com = Some(com);
+        }
+        self.last_com = com;
+        if let Some(g) = self.gait {
+            // Within half a step of a boundary counts as on it.
+            if t >= self.next_boundary - 1e-12 {
+                self.boundaries.push((t, com));
+                let k = (t * g.frequency_hz + 1e-9).floor() + 1.0;
+                self.next_boundary = k / g.frequency_hz;
+            }
+        }
+    }
+
+    /// Records joint tracking and servo effort of one step at time `t`.
+    pub fn record_joints(&mut self, t: f64, targets: &[f64], angles: &[f64], torques: &[f64], vels: &[f64]) {
+        let ramp = self.gait.map(|g| g.ramp_s).unwrap_or(0.0);
+        if t < ramp {
+            return;
+        }
+        for k in 0..targets.len() {
+            let e = targets[k] - angles[k];
+            self.tracking_sq += e * e;
+            self.torque_abs_sum += torques[k].abs();
+            self.power_sum += torques[k] * vels[k];
+        }
+        self.tracking_n += targets.len() as u64;
+        self.power_n += 1;
+    }
+
+    /// The numbers so far.
+    pub fn report(&self, body_length_m: f64) -> MetricsReport {
+        let start = self.start_com.unwrap_or(self.last_com);
+        let d = self.last_com - start;
+        let mut r = MetricsReport {
+            com_displacement_m: [d.x, d.y, d.z],
+            ..Default::default()
+        };
+        if self.tracking_n > 0 {
+            r.joint_tracking_rms_rad = Some((self.tracking_sq / self.tracking_n as f64).sqrt());
+            r.mean_abs_torque_n_m = Some(self.torque_abs_sum / self.tracking_n as f64);
+            r.mean_mechanical_power_w = Some(self.power_sum / self.power_n as f64);
+        }
+        if let Some(g) = self.gait {
+            let vw = g.frequency_hz * g.wavelength_m;
+            r.wave_speed_m_s = Some(vw);
+            if self.boundaries.len() >= 2 {
+                let (ta, ca) = self.boundaries[0];
+                let (tb, cb) = self.boundaries[self.boundaries.len() - 1];
+                let dc = cb - ca;
+                let dt = tb - ta;
+                let lateral = Vector::new(-self.heading.y, self.heading.x, 0.0);
+                let v = dc.dot(self.heading) / dt;
+                r.forward_speed_m_s = Some(v);
+                r.lateral_speed_m_s = Some(dc.dot(lateral) / dt);
+                r.vertical_speed_m_s = Some(dc.z / dt);
+                r.eta = Some(v / vw);
+                r.body_lengths_per_cycle = Some(v / (g.frequency_hz * body_length_m));
+                r.cycles_measured = self.boundaries.len() - 1;
+            }
+        }
+        r
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn speed_over_whole_cycles() {
+        let g = GaitInfo {
+            frequency_hz: 2.0,
+            wavelength_m: 0.3,
+            ramp_s: 0.3,
+        };
+        let mut m = Metrics::new(Some(g), 0.0);
+        // COM moving at 0.1 m/s along x from t = 0, sampled every 1 ms.
+        for i in 0..=2000 {
+            let t = i as f64 * 1e-3;
+            m.record_com(t, Vector::new(0.1 * t, 0.0, 0.0));
+        }
+        let r = m.report(0.35);
+        // Boundaries at 0.5, 1.0, 1.5, 2.0: three whole cycles.
+        assert_eq!(r.cycles_measured, 3);
+        assert!((r.forward_speed_m_s.unwrap() - 0.1).abs() < 1e-9);
+        assert!((r.eta.unwrap() - 0.1 / 0.6).abs() < 1e-9);
+        assert!((r.body_lengths_per_cycle.unwrap() - 0.1 / (2.0 * 0.35)).abs() < 1e-9);
+    }
+}

@@ -1,0 +1,308 @@
+//! `RobotModel` → rapier multibody: one dynamic rigid body per link, joined by reduced-coordinate
+//! multibody joints, root free in the world.
+//!
+//! rapier pitfalls handled here (see shared/reference/rapier-notes.md): the default angular
+//! damping of every multibody DoF is cleared (it breaks momentum conservation), links cannot
+//! sleep (motor changes would not wake them), user forces are reset every step before the
+//! medium's wrenches are added, motors use the force-based model with physical gains, and the
+//! start pose is applied as joint displacements followed by forward kinematics.
+
+use super::model::{JointKind, RobotModel};
+use crate::error::{Error, Result};
+use crate::math::{Pose, Rotation, Vector};
+use crate::medium::{LinkShapes, LinkState, Wrench};
+use rapier3d_f64::dynamics::{
+    GenericJointBuilder, JointAxesMask, JointAxis, MotorModel, Multibody, MultibodyIndex,
+    RigidBodyBuilder, RigidBodyHandle,
+};
+use rapier3d_f64::parry::mass_properties::MassProperties;
+use rapier3d_f64::pipeline::PhysicsWorld;
+
+/// Where the robot starts.
+#[derive(Clone, Debug)]
+pub struct StartPose {
+    /// Pose of the root link frame in the world.
+    pub root: Pose,
+    /// Joint displacement per model joint (rad or m).
+    pub joint_positions: Vec<f64>,
+}
+
+/// Per-joint actuator command handed to rapier's force-based motor.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct MotorCommand {
+    pub target_position: f64,
+    pub target_velocity: f64,
+    /// Stiffness (N·m/rad or N/m).
+    pub kp: f64,
+    /// Damping (N·m·s/rad or N·s/m).
+    pub kd: f64,
+    /// Largest torque (force) the motor may apply.
+    pub max_effort: f64,
+}
+
+/// The robot as rapier simulates it.
+pub struct RobotBody {
+    world: PhysicsWorld,
+    links: Vec<RigidBodyHandle>,
+    /// Per model joint: the motor axis and its index in `MultibodyJoint::coords`.
+    joint_axes: Vec<(JointAxis, usize)>,
+    shapes: Vec<LinkShapes>,
+    masses: Vec<f64>,
+    /// The multibody (None for a single-link robot, which rapier keeps as a plain body).
+    mb_index: Option<MultibodyIndex>,
+    /// rapier's multibody link id of model link i (cached: the lookup is a hash map).
+    mb_link_ids: Vec<usize>,
+}
+
+fn motor_axis(kind: JointKind) -> (JointAxesMask, JointAxis, usize) {
+    match kind {
+        // Coordinate index in MultibodyJoint::coords: linear 0..3, angular 3..6.
+        JointKind::Revolute | JointKind::Continuous => {
+            (JointAxesMask::LOCKED_REVOLUTE_AXES, JointAxis::AngX, 3)
+        }
+        JointKind::Prismatic => (JointAxesMask::LOCKED_PRISMATIC_AXES, JointAxis::LinX, 0),
+    }
+}
+
+impl RobotBody {
+    /// Builds the multibody for `model` at `start`, stepping with `dt` under `gravity`.
+    pub fn build(model: &RobotModel, start: &StartPose, dt: f64, gravity: Vector) -> Result<Self> {
+        if start.joint_positions.len() != model.joints.len() {
+            return Err(Error::input(format!(
+                "start pose gives {} joint positions, robot '{}' has {} joints",
+                start.joint_positions.len(),
+                model.name,
+                model.joints.len()
+            )));
+        }
+        let mut world = PhysicsWorld::new();
+        world.gravity = gravity;
+        world.integration_parameters.dt = dt;
+        // At dt ≈ 1e-5 one solver iteration is enough; each one redoes the dense dynamics.
+        world.integration_parameters.num_solver_iterations = 1;
+
+        // Link poses at zero joint displacement: root at the start pose, children by origins.
+        let mut zero_poses: Vec<Pose> = vec![start.root; model.links.len()];
+        for j in &model.joints {
+            zero_poses[j.child] = zero_poses[j.parent] * j.origin;
+        }
+
+        let mut links = Vec::with_capacity(model.links.len());
+        let mut shapes = Vec::with_capacity(model.links.len());
+        for (link, pose) in model.links.iter().zip(&zero_poses) {
+            let mprops = MassProperties::with_inertia_matrix(link.com, link.mass, link.inertia);
+            let rb = RigidBodyBuilder::dynamic()
+                .pose(*pose)
+                .additional_mass_properties(mprops)
+                .can_sleep(false)
+                .angular_damping(0.0)
+                .linear_damping(0.0)
+                .build();
+            links.push(world.bodies.insert(rb));
+            let mut link_shapes = Vec::new();
+            for s in &link.shapes {
+                let shape = s.geometry.shared_shape().ok_or_else(|| {
+                    Error::input(format!(
+                        "link '{}': its mesh has no valid convex hull (degenerate points?)",
+                        link.name
+                    ))
+                })?;
+                link_shapes.push((s.pose, shape));
+            }
+            shapes.push(LinkShapes {
+                name: link.name.clone(),
+                shapes: link_shapes,
+            });
+        }
+
+        let mut joint_axes = Vec::with_capacity(model.joints.len());
+        for j in &model.joints {
+            let (locked, axis, coord) = motor_axis(j.kind);
+            // rapier's joint moves about/along the local x axis of its frames: rotate x onto
+            // the URDF axis. frame1 sits at the URDF origin in the parent; frame2 at the child
+            // link origin.
+            let align = Pose::from_rotation(Rotation::from_rotation_arc(Vector::X, j.axis));
+            let mut builder = GenericJointBuilder::new(locked)
+                .local_frame1(j.origin * align)
+                .local_frame2(align)
+                .contacts_enabled(false)
+                .motor_model(axis, MotorModel::ForceBased)
+                .motor_max_force(axis, j.effort);
+            if let Some((lo, hi)) = j.limits {
+                builder = builder.limits(axis, [lo, hi]);
+            }
+            world
+                .multibody_joints
+                .insert(links[j.parent], links[j.child], builder.build(), true)
+                .ok_or_else(|| {
+                    Error::input(format!(
+                        "joint '{}' would close a kinematic loop (multibodies are trees)",
+                        j.name
+                    ))
+                })?;
+            joint_axes.push((axis, coord));
+        }
+
+        let masses = model.links.iter().map(|l| l.mass).collect();
+        let mb_index = world
+            .multibody_joints
+            .rigid_body_link(links[0])
+            .map(|l| l.multibody);
+        let mb_link_ids = links
+            .iter()
+            .map(|h| {
+                world
+                    .multibody_joints
+                    .rigid_body_link(*h)
+                    .map(|l| l.id)
+                    .unwrap_or(0)
+            })
+            .collect();
+        let mut body = RobotBody {
+            world,
+            links,
+            joint_axes,
+            shapes,
+            masses,
+            mb_index,
+            mb_link_ids,
+        };
+        body.clear_multibody_damping();
+        body.apply_joint_friction(model);
+        body.set_joint_positions(&start.joint_positions);
+        Ok(body)
+    }
+
+    fn multibody_mut(&mut self) -> Option<&mut Multibody> {
+        let idx = self.mb_index?;
+        self.world.multibody_joints.get_multibody_mut(idx)
+    }
+
+    fn multibody(&self) -> Option<&Multibody> {
+        self.world.multibody_joints.get_multibody(self.mb_index?)
+    }
+
+    /// rapier puts 0.1 of damping on every angular DoF, the free root's included.
+    fn clear_multibody_damping(&mut self) {
+        if let Some(mb) = self.multibody_mut() {
+            mb.damping_mut().fill(0.0);
+        }
+    }
+
+    /// URDF `<dynamics damping>` has no place in the multibody (rapier's per-DoF damping is
+    /// not exposed per joint in physical units), so the servo model adds it; nothing here.
+    fn apply_joint_friction(&mut self, _model: &RobotModel) {}
+
+    /// Sets joint displacements (rad or m) and re-runs forward kinematics.
+    pub fn set_joint_positions(&mut self, q: &[f64]) {
+        let current = self.joint_positions();
+        let ids = self.mb_link_ids.clone();
+        let Some(idx) = self.mb_index else { return };
+        let Some(mb) = self.world.multibody_joints.get_multibody_mut(idx) else {
+            return;
+        };
+        let mut disp = vec![0.0; mb.ndofs()];
+        for (k, (&qk, &ck)) in q.iter().zip(&current).enumerate() {
+            if let Some(link) = mb.link(ids[k + 1]) {
+                disp[link.assembly_id()] = qk - ck;
+            }
+        }
+        mb.apply_displacements(&disp);
+        mb.forward_kinematics(&self.world.bodies, false);
+        mb.update_rigid_bodies(&mut self.world.bodies, true);
+    }
+
+    /// Joint displacement of every model joint.
+    pub fn joint_positions(&self) -> Vec<f64> {
+        let mut out = vec![0.0; self.joint_axes.len()];
+        self.read_joint_positions(&mut out);
+        out
+    }
+
+    /// Writes joint displacements into `out` (one per model joint).
+    pub fn read_joint_positions(&self, out: &mut [f64]) {
+        let Some(mb) = self.multibody() else { return };
+        for (k, o) in out.iter_mut().enumerate() {
+            if let Some(link) = mb.link(self.mb_link_ids[k + 1]) {
+                *o = link.joint().coords()[self.joint_axes[k].1];
+            }
+        }
+    }
+
+    /// Writes joint velocities into `out` (one per model joint).
+    pub fn read_joint_velocities(&self, out: &mut [f64]) {
+        let Some(mb) = self.multibody() else { return };
+        for (k, o) in out.iter_mut().enumerate() {
+            if let Some(link) = mb.link(self.mb_link_ids[k + 1]) {
+                *o = mb.joint_velocity(link)[0];
+            }
+        }
+    }
+
+    /// Hands one motor command per joint to rapier.
+    pub fn set_motors(&mut self, cmds: &[MotorCommand]) {
+        let Some(idx) = self.mb_index else { return };
+        let Some(mb) = self.world.multibody_joints.get_multibody_mut(idx) else {
+            return;
+        };
+        for (k, c) in cmds.iter().enumerate() {
+            if let Some(link) = mb.link_mut(self.mb_link_ids[k + 1]) {
+                let axis = self.joint_axes[k].0;
+                let data = &mut link.joint.data;
+                data.set_motor(axis, c.target_position, c.target_velocity, c.kp, c.kd);
+                data.set_motor_max_force(axis, c.max_effort);
+            }
+        }
+    }
+
+    /// State of every link (model order).
+    pub fn read_link_states(&self, out: &mut Vec<LinkState>) {
+        out.clear();
+        for &h in &self.links {
+            let rb = &self.world.bodies[h];
+            out.push(LinkState {
+                pose: *rb.position(),
+                com: rb.center_of_mass(),
+                linvel: rb.linvel(),
+                angvel: rb.angvel(),
+            });
+        }
+    }
+
+    /// Collision shapes of every link (model order).
+    pub fn link_shapes(&self) -> &[LinkShapes] {
+        &self.shapes
+    }
+
+    /// Link masses (model order), from the model: rapier's read 0 until the first step.
+    pub fn link_masses(&self) -> &[f64] {
+        &self.masses
+    }
+
+    /// Replaces last step's external forces with `wrenches` (rapier keeps user forces forever).
+    pub fn apply_wrenches(&mut self, wrenches: &[Wrench]) {
+        for (&h, w) in self.links.iter().zip(wrenches) {
+            let rb = &mut self.world.bodies[h];
+            rb.reset_forces(false);
+            rb.reset_torques(false);
+            rb.add_force(w.force, false);
+            rb.add_torque(w.torque, false);
+        }
+    }
+
+    /// Advances the multibody by one dt.
+    pub fn step(&mut self) {
+        self.world.step();
+    }
+
+    /// The time step rapier integrates with.
+    pub fn dt(&self) -> f64 {
+        self.world.integration_parameters.dt
+    }
+
+    /// Number of links.
+    pub fn num_links(&self) -> usize {
+        self.links.len()
+    }
+}
+

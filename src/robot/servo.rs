@@ -1,0 +1,142 @@
+//! Servo model: PD position control with velocity feed-forward, a torque limit and a speed
+//! limit, in physical units.
+//!
+//! The controller's target is first rate-limited to the servo's no-load speed (a real servo
+//! cannot move its set point faster), then handed to rapier's force-based motor, which applies
+//! τ = kp·(θ* − θ) + kd·(θ̇* − θ̇) clamped to ±τ_max implicitly within the step. rapier cannot
+//! report the torque it applied, so `pd_torque` evaluates the same law explicitly at the start
+//! of the step for the outputs.
+
+use super::model::JointModel;
+use serde::{Deserialize, Serialize};
+
+/// Servo parameters of one joint.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ServoParams {
+    /// Proportional gain (N·m/rad).
+    pub kp: f64,
+    /// Derivative gain (N·m·s/rad).
+    pub kd: f64,
+    /// Torque limit (N·m).
+    pub max_torque: f64,
+    /// Speed limit of the set point (rad/s): the servo's no-load speed.
+    pub max_speed: f64,
+}
+
+/// Position error at which the default proportional gain reaches the torque limit (rad).
+pub const DEFAULT_SATURATION_ERROR_RAD: f64 = 0.005;
+/// Damping time constant kd/kp of the default gains (s).
+pub const DEFAULT_DAMPING_TIME_S: f64 = 0.01;
+
+impl ServoParams {
+    /// Defaults from the URDF `<limit effort velocity>`: the torque limit is reached at a
+    /// position error of `DEFAULT_SATURATION_ERROR_RAD` (a stiff hobby servo), kd = kp·0.01 s.
+    /// For the paper's 2.4 N·m servo this gives kp = 480 N·m/rad, kd = 4.8 N·m·s/rad.
+    pub fn from_joint(j: &JointModel) -> Self {
+        let kp = j.effort / DEFAULT_SATURATION_ERROR_RAD;
+        ServoParams {
+            kp,
+            kd: kp * DEFAULT_DAMPING_TIME_S,
+            max_torque: j.effort,
+            max_speed: j.velocity,
+        }
+    }
+}
+
+/// Run-time state of one servo.
+#[derive(Clone, Copy, Debug)]
+pub struct Servo {
+    pub params: ServoParams,
+    /// The rate-limited set point of the last step (rad).
+    set_point: Option<f64>,
+}
+
+/// What the servo commands this step.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ServoCommand {
+    /// Rate-limited set point (rad).
+    pub position: f64,
+    /// Feed-forward velocity (rad/s), consistent with the rate limit.
+    pub velocity: f64,
+}
+
+impl Servo {
+    pub fn new(params: ServoParams) -> Self {
+        Servo {
+            params,
+            set_point: None,
+        }
+    }
+
+    /// Moves the set point toward the controller's `target` by at most `max_speed·dt`.
+    pub fn command(&mut self, target: f64, target_velocity: f64, dt: f64) -> ServoCommand {
+        let vmax = self.params.max_speed;
+        let previous = self.set_point.unwrap_or(target);
+        let max_step = vmax * dt;
+        let position = previous + (target - previous).clamp(-max_step, max_step);
+        let limited = (target - position).abs() > 1e-15;
+        let velocity = if limited {
+            (position - previous) / dt
+        } else {
+            target_velocity.clamp(-vmax, vmax)
+        };
+        self.set_point = Some(position);
+        ServoCommand { position, velocity }
+    }
+
+    /// The PD law's torque for the given command and joint state, clamped to the limit.
+    pub fn pd_torque(&self, cmd: &ServoCommand, angle: f64, velocity: f64) -> f64 {
+        let p = &self.params;
+        (p.kp * (cmd.position - angle) + p.kd * (cmd.velocity - velocity))
+            .clamp(-p.max_torque, p.max_torque)
+    }
+
+    /// The set point after the last command, if any.
+    pub fn set_point(&self) -> Option<f64> {
+        self.set_point
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn servo() -> Servo {
+        Servo::new(ServoParams {
+            kp: 100.0,
+            kd: 1.0,
+            max_torque: 2.0,
+            max_speed: 5.0,
+        })
+    }
+
+    #[test]
+    fn rate_limit_caps_set_point_speed() {
+        let mut s = servo();
+        s.command(0.0, 0.0, 0.01);
+        let c = s.command(1.0, 0.0, 0.01);
+        assert!((c.position - 0.05).abs() < 1e-12);
+        assert!((c.velocity - 5.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn feed_forward_passes_when_not_limited() {
+        let mut s = servo();
+        s.command(0.0, 0.0, 0.01);
+        let c = s.command(0.01, 1.0, 0.01);
+        assert_eq!(c.position, 0.01);
+        assert_eq!(c.velocity, 1.0);
+    }
+
+    #[test]
+    fn torque_is_clamped() {
+        let s = servo();
+        let c = ServoCommand {
+            position: 1.0,
+            velocity: 0.0,
+        };
+        assert_eq!(s.pd_torque(&c, 0.0, 0.0), 2.0);
+        assert_eq!(s.pd_torque(&c, 2.0, 0.0), -2.0);
+        assert!((s.pd_torque(&c, 0.99, 0.0) - 1.0).abs() < 1e-9);
+    }
+}

@@ -1,0 +1,24 @@
+//! Files compiled into the binary so `sandswim run` works from any directory.
+
+use crate::error::{Error, Result};
+
+/// configs/default.toml.
+pub const DEFAULT_SCENE: &str = include_str!("../../configs/default.toml");
+
+/// Built-in robots, addressed in scenes as `builtin:NAME`.
+pub const ROBOTS: &[(&str, &str)] = &[("sandfish7", include_str!("../../robots/sandfish7.urdf"))];
+
+/// URDF text of built-in robot `name`.
+pub fn robot(name: &str) -> Result<&'static str> {
+    ROBOTS
+        .iter()
+        .find(|(n, _)| *n == name)
+        .map(|(_, text)| *text)
+        .ok_or_else(|| {
+            let names: Vec<&str> = ROBOTS.iter().map(|(n, _)| *n).collect();
+            Error::input(format!(
+                "robot 'builtin:{name}' does not exist; built-in robots: {}",
+                names.join(", ")
+            ))
+        })
+}

@@ -1,0 +1,203 @@
+//! The scene file's schema (TOML). Unknown keys are rejected by serde with the key's name and
+//! the valid ones. Units are in the field names.
+
+use crate::medium::contact_law::{HertzCoulomb, DEFAULT_SLIP_REGULARISATION, PAPER_GN, PAPER_K};
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+
+/// A whole scene.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scene {
+    /// A name for the outputs (defaults to the file stem).
+    #[serde(default)]
+    pub name: Option<String>,
+    /// Gravity vector (m/s²), z up.
+    #[serde(default = "default_gravity")]
+    pub gravity_m_s2: [f64; 3],
+    pub robot: RobotSection,
+    #[serde(default)]
+    pub servo: ServoSection,
+    pub controller: ControllerSection,
+    pub medium: MediumSection,
+    pub time: TimeSection,
+    #[serde(default)]
+    pub output: OutputSection,
+}
+
+fn default_gravity() -> [f64; 3] {
+    [0.0, 0.0, -crate::math::STANDARD_GRAVITY]
+}
+
+/// The robot and its start pose.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RobotSection {
+    /// URDF file, relative to the scene file, or `builtin:sandfish7`.
+    pub urdf: String,
+    /// World position of the root link frame (m).
+    #[serde(default)]
+    pub position_m: [f64; 3],
+    /// Heading of the root link's x axis about z (degrees).
+    #[serde(default)]
+    pub heading_deg: f64,
+    /// Start angle per joint name (rad); joints not named start at 0.
+    #[serde(default)]
+    pub joint_angles_rad: BTreeMap<String, f64>,
+}
+
+/// Servo settings: defaults for every joint (from the URDF limits when absent) and per-joint
+/// overrides.
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ServoSection {
+    /// Proportional gain for every joint (N·m/rad).
+    pub kp: Option<f64>,
+    /// Derivative gain for every joint (N·m·s/rad).
+    pub kd: Option<f64>,
+    /// Torque limit for every joint (N·m).
+    pub max_torque_n_m: Option<f64>,
+    /// Speed limit for every joint (rad/s).
+    pub max_speed_rad_s: Option<f64>,
+    /// Per joint name.
+    #[serde(default)]
+    pub joints: BTreeMap<String, ServoOverride>,
+}
+
+impl ServoSection {
+    /// The settings that apply to every joint.
+    pub fn all(&self) -> ServoOverride {
+        ServoOverride {
+            kp: self.kp,
+            kd: self.kd,
+            max_torque_n_m: self.max_torque_n_m,
+            max_speed_rad_s: self.max_speed_rad_s,
+        }
+    }
+}
+
+/// Optional servo parameters; `None` keeps the default.
+#[derive(Clone, Copy, Debug, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ServoOverride {
+    /// Proportional gain (N·m/rad).
+    pub kp: Option<f64>,
+    /// Derivative gain (N·m·s/rad).
+    pub kd: Option<f64>,
+    /// Torque limit (N·m).
+    pub max_torque_n_m: Option<f64>,
+    /// Speed limit (rad/s).
+    pub max_speed_rad_s: Option<f64>,
+}
+
+/// The controller.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum ControllerSection {
+    /// The traveling-wave gait.
+    Wave {
+        frequency_hz: f64,
+        #[serde(default = "one")]
+        periods_on_body: f64,
+        /// Body-shape amplitude A/λ (give this or `joint_amplitude_rad`).
+        #[serde(default)]
+        amplitude_over_wavelength: Option<f64>,
+        /// Joint amplitude θ₀ (rad).
+        #[serde(default)]
+        joint_amplitude_rad: Option<f64>,
+        #[serde(default = "default_ramp")]
+        ramp_s: f64,
+        /// Control rate (Hz); absent = every physics step.
+        #[serde(default)]
+        rate_hz: Option<f64>,
+    },
+}
+
+fn one() -> f64 {
+    1.0
+}
+fn default_ramp() -> f64 {
+    0.5
+}
+
+/// The medium.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum MediumSection {
+    /// No forces.
+    Vacuum {},
+    /// A rigid floor with the paper's contact law.
+    Floor {
+        #[serde(default)]
+        height_m: f64,
+        /// Body–floor friction coefficient.
+        mu: f64,
+        #[serde(default = "paper_k")]
+        k: f64,
+        #[serde(default = "paper_gn")]
+        gn: f64,
+        #[serde(default = "default_v_reg")]
+        slip_regularisation_m_s: f64,
+    },
+}
+
+fn paper_k() -> f64 {
+    PAPER_K
+}
+fn paper_gn() -> f64 {
+    PAPER_GN
+}
+fn default_v_reg() -> f64 {
+    DEFAULT_SLIP_REGULARISATION
+}
+
+impl MediumSection {
+    /// Scene keyword of the medium.
+    pub fn kind(&self) -> &'static str {
+        match self {
+            MediumSection::Vacuum {} => "vacuum",
+            MediumSection::Floor { .. } => "floor",
+        }
+    }
+
+    /// Contact law of a floor.
+    pub fn floor_law(mu: f64, k: f64, gn: f64, v_reg: f64) -> HertzCoulomb {
+        HertzCoulomb {
+            k,
+            gn,
+            mu,
+            slip_regularisation_m_s: v_reg,
+        }
+    }
+}
+
+/// Time stepping.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TimeSection {
+    /// Simulated duration (s).
+    pub duration_s: f64,
+    /// Time step (s), shared by robot and medium.
+    pub dt_s: f64,
+}
+
+/// What is written.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OutputSection {
+    /// Time-series sampling rate (Hz).
+    #[serde(default = "default_sample_hz")]
+    pub sample_hz: f64,
+}
+
+fn default_sample_hz() -> f64 {
+    100.0
+}
+
+impl Default for OutputSection {
+    fn default() -> Self {
+        OutputSection {
+            sample_hz: default_sample_hz(),
+        }
+    }
+}

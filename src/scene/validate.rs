@@ -1,0 +1,130 @@
+//! Value checks serde cannot express. Each error names the scene, the field, the value and
+//! what would be valid.
+
+use super::schema::*;
+use crate::error::{Error, Result};
+
+struct Check<'a> {
+    source: &'a str,
+}
+
+impl Check<'_> {
+    fn fail(&self, field: &str, value: impl std::fmt::Display, valid: &str) -> Error {
+        Error::input(format!(
+            "scene {}: {field} = {value}: {valid}",
+            self.source
+        ))
+    }
+
+    fn positive(&self, field: &str, v: f64) -> Result<()> {
+        if v.is_finite() && v > 0.0 {
+            Ok(())
+        } else {
+            Err(self.fail(field, v, "must be a finite number > 0"))
+        }
+    }
+
+    fn non_negative(&self, field: &str, v: f64) -> Result<()> {
+        if v.is_finite() && v >= 0.0 {
+            Ok(())
+        } else {
+            Err(self.fail(field, v, "must be a finite number ≥ 0"))
+        }
+    }
+
+    fn finite(&self, field: &str, v: &[f64]) -> Result<()> {
+        if v.iter().all(|x| x.is_finite()) {
+            Ok(())
+        } else {
+            Err(self.fail(field, format!("{v:?}"), "must be finite numbers"))
+        }
+    }
+
+    fn servo(&self, prefix: &str, s: &ServoOverride) -> Result<()> {
+        if let Some(v) = s.kp {
+            self.non_negative(&format!("{prefix}kp"), v)?;
+        }
+        if let Some(v) = s.kd {
+            self.non_negative(&format!("{prefix}kd"), v)?;
+        }
+        if let Some(v) = s.max_torque_n_m {
+            self.positive(&format!("{prefix}max_torque_n_m"), v)?;
+        }
+        if let Some(v) = s.max_speed_rad_s {
+            self.positive(&format!("{prefix}max_speed_rad_s"), v)?;
+        }
+        Ok(())
+    }
+}
+
+/// Checks every value of `scene`.
+pub fn validate(scene: &Scene, source: &str) -> Result<()> {
+    let c = Check { source };
+    c.positive("time.dt_s", scene.time.dt_s)?;
+    c.positive("time.duration_s", scene.time.duration_s)?;
+    if scene.time.dt_s > scene.time.duration_s {
+        return Err(c.fail(
+            "time.dt_s",
+            scene.time.dt_s,
+            &format!(
+                "is longer than time.duration_s = {}; use a smaller step",
+                scene.time.duration_s
+            ),
+        ));
+    }
+    c.finite("gravity_m_s2", &scene.gravity_m_s2)?;
+    c.finite("robot.position_m", &scene.robot.position_m)?;
+    c.finite("robot.heading_deg", &[scene.robot.heading_deg])?;
+    for (name, v) in &scene.robot.joint_angles_rad {
+        c.finite(&format!("robot.joint_angles_rad.{name}"), &[*v])?;
+    }
+    c.servo("servo.", &scene.servo.all())?;
+    for (name, s) in &scene.servo.joints {
+        c.servo(&format!("servo.joints.{name}."), s)?;
+    }
+    c.positive("output.sample_hz", scene.output.sample_hz)?;
+    match &scene.controller {
+        ControllerSection::Wave {
+            frequency_hz,
+            periods_on_body,
+            amplitude_over_wavelength,
+            joint_amplitude_rad,
+            ramp_s,
+            rate_hz,
+        } => {
+            c.positive("controller.frequency_hz", *frequency_hz)?;
+            c.positive("controller.periods_on_body", *periods_on_body)?;
+            c.non_negative("controller.ramp_s", *ramp_s)?;
+            if let Some(r) = rate_hz {
+                c.positive("controller.rate_hz", *r)?;
+            }
+            match (amplitude_over_wavelength, joint_amplitude_rad) {
+                (Some(a), None) => c.positive("controller.amplitude_over_wavelength", *a)?,
+                (None, Some(a)) => c.non_negative("controller.joint_amplitude_rad", *a)?,
+                _ => {
+                    return Err(Error::input(format!(
+                        "scene {source}: controller: give exactly one of \
+                         amplitude_over_wavelength (A/λ, e.g. 0.2) or joint_amplitude_rad"
+                    )))
+                }
+            }
+        }
+    }
+    match &scene.medium {
+        MediumSection::Vacuum {} => {}
+        MediumSection::Floor {
+            height_m,
+            mu,
+            k,
+            gn,
+            slip_regularisation_m_s,
+        } => {
+            c.finite("medium.height_m", &[*height_m])?;
+            c.non_negative("medium.mu", *mu)?;
+            c.positive("medium.k", *k)?;
+            c.non_negative("medium.gn", *gn)?;
+            c.positive("medium.slip_regularisation_m_s", *slip_regularisation_m_s)?;
+        }
+    }
+    Ok(())
+}

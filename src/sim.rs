@@ -1,0 +1,261 @@
+//! One `Simulation`: robot, servos, controller and medium, advanced one dt at a time.
+//!
+//! The stages of `step`, in order (design.md, "Data flow of one step"):
+//! 1. read the joint state; 2. tick the controller if due (targets held between ticks);
+//! 3. servos turn targets into motor commands (rate limit, PD gains, torque limit);
+//! 4. the medium computes one wrench per link from the links' state at t;
+//! 5. wrenches replace last step's external forces, rapier steps the multibody;
+//! 6. the medium advances its own state; 7. the watchdog checks the robot's state.
+
+use crate::control::{ControlInput, Controller, JointTarget};
+use crate::error::{Error, Result};
+use crate::math::Vector;
+use crate::medium::{LinkState, Medium, Wrench};
+use crate::robot::{MotorCommand, RobotBody, RobotModel, Servo, ServoCommand};
+
+/// A running simulation.
+pub struct Simulation {
+    pub model: RobotModel,
+    robot: RobotBody,
+    servos: Vec<Servo>,
+    controller: Box<dyn Controller>,
+    medium: Box<dyn Medium>,
+    dt: f64,
+    steps: u64,
+    /// Step index at which the controller ticks next.
+    next_control_step: u64,
+    /// Physics steps per controller tick.
+    control_every: u64,
+    state: JointArrays,
+    links: Vec<LinkState>,
+    wrenches: Vec<Wrench>,
+    motor_cmds: Vec<MotorCommand>,
+    /// An extra force on one link (tests and probes).
+    probe: Option<(usize, Vector)>,
+}
+
+/// Per-joint quantities of the current step.
+#[derive(Clone, Debug, Default)]
+pub struct JointArrays {
+    /// Controller targets (held between ticks).
+    pub targets: Vec<JointTarget>,
+    /// Rate-limited servo commands.
+    pub commands: Vec<ServoCommand>,
+    /// Joint displacements at the start of the step.
+    pub positions: Vec<f64>,
+    /// Joint velocities at the start of the step.
+    pub velocities: Vec<f64>,
+    /// Servo torque the PD law asked for, after clamping (N·m).
+    pub torques: Vec<f64>,
+}
+
+impl Simulation {
+    /// Assembles a simulation from its parts.
+    pub fn new(
+        model: RobotModel,
+        robot: RobotBody,
+        servos: Vec<Servo>,
+        controller: Box<dyn Controller>,
+        medium: Box<dyn Medium>,
+    ) -> Result<Self> {
+        let n = model.joints.len();
+        if servos.len() != n {
+            return Err(Error::input(format!(
+                "{} servos for {} joints",
+                servos.len(),
+                n
+            )));
+        }
+        let dt = robot.dt();
+        let control_every = match controller.rate_hz() {
+            Some(hz) => ((1.0 / (hz * dt)).round() as u64).max(1),
+            None => 1,
+        };
+        let links = model.links.len();
+        let mut sim = Simulation {
+            model,
+            robot,
+            servos,
+            controller,
+            medium,
+            dt,
+            steps: 0,
+            next_control_step: 0,
+            control_every,
+            state: JointArrays {
+                targets: vec![JointTarget::default(); n],
+                commands: vec![ServoCommand::default(); n],
+                positions: vec![0.0; n],
+                velocities: vec![0.0; n],
+                torques: vec![0.0; n],
+            },
+            links: Vec::with_capacity(links),
+            wrenches: vec![Wrench::ZERO; links],
+            motor_cmds: vec![MotorCommand::default(); n],
+            probe: None,
+        };
+        sim.robot.read_link_states(&mut sim.links);
+        sim.robot.read_joint_positions(&mut sim.state.positions);
+        Ok(sim)
+    }
+
+    /// Simulated time (s).
+    pub fn time(&self) -> f64 {
+        self.steps as f64 * self.dt
+    }
+
+    /// Steps taken.
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+
+    /// The time step (s).
+    pub fn dt(&self) -> f64 {
+        self.dt
+    }
+
+    /// Per-joint arrays of the last step.
+    pub fn joints(&self) -> &JointArrays {
+        &self.state
+    }
+
+    /// Link states after the last step.
+    pub fn links(&self) -> &[LinkState] {
+        &self.links
+    }
+
+    /// The wrenches the medium applied in the last step.
+    pub fn medium_wrenches(&self) -> &[Wrench] {
+        &self.wrenches
+    }
+
+    /// The medium.
+    pub fn medium(&self) -> &dyn Medium {
+        self.medium.as_ref()
+    }
+
+    /// Total mass (kg).
+    pub fn total_mass(&self) -> f64 {
+        self.robot.link_masses().iter().sum()
+    }
+
+    /// Centre of mass of the robot (m).
+    pub fn com(&self) -> Vector {
+        let m = self.robot.link_masses();
+        let total: f64 = m.iter().sum();
+        self.links
+            .iter()
+            .zip(m)
+            .fold(Vector::ZERO, |acc, (l, &mi)| acc + l.com * mi)
+            / total
+    }
+
+    /// Linear momentum of the robot (kg·m/s).
+    pub fn momentum(&self) -> Vector {
+        self.links
+            .iter()
+            .zip(self.robot.link_masses())
+            .fold(Vector::ZERO, |acc, (l, &mi)| acc + l.linvel * mi)
+    }
+
+    /// Heading of the root link's x axis in the horizontal plane (rad).
+    pub fn heading(&self) -> f64 {
+        let x = self.links[0].pose.rotation * Vector::X;
+        x.y.atan2(x.x)
+    }
+
+    /// Adds an external force on link `link` at its centre of mass for the next steps, on top
+    /// of the medium (for tests and probes). Cleared with `clear_probe_force`.
+    pub fn set_probe_force(&mut self, link: usize, force: Vector) {
+        self.probe = Some((link, force));
+    }
+
+    /// Removes the probe force.
+    pub fn clear_probe_force(&mut self) {
+        self.probe = None;
+    }
+
+    /// Advances by one dt.
+    pub fn step(&mut self) -> Result<()> {
+        let time = self.time();
+        let st = &mut self.state;
+        self.robot.read_joint_positions(&mut st.positions);
+        self.robot.read_joint_velocities(&mut st.velocities);
+
+        if self.steps >= self.next_control_step {
+            let input = ControlInput {
+                time,
+                positions: &st.positions,
+                velocities: &st.velocities,
+                torques: &st.torques,
+            };
+            self.controller.targets(&input, &mut st.targets)?;
+            check_targets(&st.targets, time)?;
+            self.next_control_step += self.control_every;
+        }
+
+        for k in 0..self.servos.len() {
+            let t = st.targets[k];
+            let servo = &mut self.servos[k];
+            let cmd = servo.command(t.position, t.velocity, self.dt);
+            st.commands[k] = cmd;
+            st.torques[k] = servo.pd_torque(&cmd, st.positions[k], st.velocities[k]);
+            let p = servo.params;
+            self.motor_cmds[k] = MotorCommand {
+                target_position: cmd.position,
+                target_velocity: cmd.velocity,
+                kp: p.kp,
+                kd: p.kd,
+                max_effort: p.max_torque,
+            };
+        }
+        self.robot.set_motors(&self.motor_cmds);
+
+        self.wrenches.fill(Wrench::ZERO);
+        self.medium.link_wrenches(
+            time,
+            &self.links,
+            self.robot.link_shapes(),
+            &mut self.wrenches,
+        )?;
+        if let Some((link, f)) = self.probe {
+            if let Some(w) = self.wrenches.get_mut(link) {
+                w.force += f;
+            }
+        }
+        self.robot.apply_wrenches(&self.wrenches);
+        self.robot.step();
+        self.medium.advance(self.dt)?;
+        self.steps += 1;
+        self.robot.read_link_states(&mut self.links);
+        self.check_robot()
+    }
+
+    /// The robot's state must stay finite.
+    fn check_robot(&self) -> Result<()> {
+        for (i, l) in self.links.iter().enumerate() {
+            if !(l.com.is_finite() && l.linvel.is_finite() && l.angvel.is_finite()) {
+                return Err(Error::run(format!(
+                    "unstable: link '{}' has a non-finite position or velocity at step {} \
+                     (t = {:.6} s); reduce time.dt_s (now {:e} s) or the servo gains",
+                    self.model.links[i].name,
+                    self.steps,
+                    self.time(),
+                    self.dt
+                )));
+            }
+        }
+        Ok(())
+    }
+}
+
+fn check_targets(targets: &[JointTarget], time: f64) -> Result<()> {
+    for (k, t) in targets.iter().enumerate() {
+        if !(t.position.is_finite() && t.velocity.is_finite()) {
+            return Err(Error::run(format!(
+                "controller returned a non-finite target for joint {k} at t = {time:.6} s"
+            )));
+        }
+    }
+    Ok(())
+}
