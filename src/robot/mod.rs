@@ -1,6 +1,10 @@
 //! The robot: URDF → validated model → rapier multibody, servos, joint read-out.
 
+pub mod describe;
+pub mod mass;
+pub mod mesh;
 pub mod model;
 pub mod urdf;
+mod urdf_geom;
 
 pub use model::{Geometry, JointKind, JointModel, LinkModel, RobotModel, ShapeModel};

@@ -68,7 +68,10 @@ pub enum Geometry {
         length: f64,
     },
     /// Convex hull of a mesh file's vertices (already scaled), in the shape frame.
-    ConvexMesh { points: Vec<Vector>, file: PathBuf },
+    ConvexMesh {
+        points: Vec<Vector>,
+        file: PathBuf,
+    },
 }
 
 /// Kind of a moving joint.
@@ -128,5 +131,43 @@ impl RobotModel {
     /// Total mass in kg.
     pub fn total_mass(&self) -> f64 {
         self.links.iter().map(|l| l.mass).sum()
+    }
+
+    /// Forward kinematics at zero joint displacement: the pose of every link frame in the root
+    /// link's frame (`[0]` is the identity).
+    pub fn link_poses_at_zero(&self) -> Vec<Pose> {
+        let mut poses = vec![Pose::IDENTITY; self.links.len()];
+        for j in &self.joints {
+            if j.child < poses.len() && j.parent < j.child {
+                poses[j.child] = poses[j.parent] * j.origin;
+            }
+        }
+        poses
+    }
+
+    /// Axis-aligned bounds (min, max) of all collision shapes at zero joint displacement, in the
+    /// root link's frame; `None` when the robot has no collision shapes.
+    pub fn aabb_at_zero(&self) -> Option<(Vector, Vector)> {
+        let poses = self.link_poses_at_zero();
+        let mut bounds: Option<(Vector, Vector)> = None;
+        for (link, pose) in self.links.iter().zip(&poses) {
+            for s in &link.shapes {
+                let Some(shape) = s.geometry.shared_shape() else {
+                    continue;
+                };
+                let aabb = shape.compute_aabb(&(*pose * s.pose));
+                bounds = Some(match bounds {
+                    None => (aabb.mins, aabb.maxs),
+                    Some((lo, hi)) => (lo.min(aabb.mins), hi.max(aabb.maxs)),
+                });
+            }
+        }
+        bounds
+    }
+
+    /// Body length: the extent of all collision shapes along the root's x axis at zero joint
+    /// displacement (0 when there are no shapes).
+    pub fn body_length(&self) -> f64 {
+        self.aabb_at_zero().map_or(0.0, |(lo, hi)| hi.x - lo.x)
     }
 }
