@@ -11,3 +11,4 @@ pub mod control;
 pub mod scene;
 pub mod sim;
 pub mod metrics;
+pub mod setup;

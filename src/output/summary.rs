@@ -1,0 +1,39 @@
+//! `summary.json`: one object describing a run. Written at the start (`completed: false`),
+//! refreshed during long runs and replaced at the end.
+
+use serde::Serialize;
+
+/// The run summary. Field meanings are in the README ("Outputs").
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct Summary {
+    pub sandswim_version: String,
+    pub scene: String,
+    pub scene_hash: String,
+    pub overrides: Vec<String>,
+    pub robot: String,
+    pub medium: String,
+    pub completed: bool,
+    pub error: Option<String>,
+    pub sim_time_s: f64,
+    pub wall_time_s: f64,
+    pub steps: u64,
+    pub dt_s: f64,
+    pub particles: usize,
+    pub body_length_m: f64,
+    pub mass_kg: f64,
+    pub frequency_hz: Option<f64>,
+    pub joint_amplitude_rad: Option<f64>,
+    pub wavelength_m: Option<f64>,
+    pub wave_speed_m_s: Option<f64>,
+    pub forward_speed_m_s: Option<f64>,
+    pub lateral_speed_m_s: Option<f64>,
+    pub vertical_speed_m_s: Option<f64>,
+    pub body_lengths_per_cycle: Option<f64>,
+    pub eta: Option<f64>,
+    pub cycles_measured: usize,
+    pub com_displacement_m: [f64; 3],
+    pub joint_tracking_rms_rad: Option<f64>,
+    pub mean_abs_torque_n_m: Option<f64>,
+    pub mean_mechanical_power_w: Option<f64>,
+    pub wall_s_per_sim_s: f64,
+}

@@ -1,0 +1,198 @@
+//! Scene → running `Simulation`: load the robot, place it, build servos, controller, medium.
+
+use crate::control::wave::shape::Chain;
+use crate::control::wave::TravelingWave;
+use crate::control::Controller;
+use crate::error::{Error, Result};
+use crate::math::{Pose, Rotation, Vector};
+use crate::medium::floor::Floor;
+use crate::medium::vacuum::Vacuum;
+use crate::medium::Medium;
+use crate::metrics::GaitInfo;
+use crate::robot::{urdf, RobotBody, RobotModel, Servo, ServoParams, StartPose};
+use crate::scene::{builtin, ControllerSection, LoadedScene, MediumSection, ServoOverride};
+use crate::sim::Simulation;
+use std::path::Path;
+
+/// What the runner needs besides the simulation.
+pub struct Setup {
+    pub sim: Simulation,
+    pub gait: Option<GaitInfo>,
+    pub body_length_m: f64,
+    /// The joint amplitude the controller uses (rad), for the summary.
+    pub joint_amplitude_rad: Option<f64>,
+}
+
+/// Loads the scene's robot (a file relative to the scene, or `builtin:NAME`).
+pub fn load_robot(scene: &LoadedScene) -> Result<RobotModel> {
+    let urdf_ref = &scene.scene.robot.urdf;
+    if let Some(name) = urdf_ref.strip_prefix("builtin:") {
+        return urdf::load_str(builtin::robot(name)?, Path::new(urdf_ref));
+    }
+    urdf::load(&scene.resolve(urdf_ref))
+}
+
+/// Node positions along the body (head first) for the gait's shape model: the robot at zero
+/// joint angles lies along its root x axis, head at +x; nodes are the two tips and the joints.
+pub fn body_chain(model: &RobotModel, periods_on_body: f64) -> Chain {
+    let poses = model.link_poses_at_zero();
+    let (lo, hi) = model
+        .aabb_at_zero()
+        .map(|(lo, hi)| (lo.x, hi.x))
+        .unwrap_or((0.0, 0.0));
+    let mut nodes = vec![hi];
+    let mut joints: Vec<f64> = model
+        .joints
+        .iter()
+        .map(|j| poses[j.child].translation.x)
+        .collect();
+    joints.sort_by(|a, b| b.total_cmp(a));
+    nodes.extend(joints);
+    nodes.push(lo);
+    Chain {
+        nodes,
+        periods_on_body,
+    }
+}
+
+fn servo_params(model: &RobotModel, scene: &LoadedScene) -> Result<Vec<Servo>> {
+    let sec = &scene.scene.servo;
+    for name in sec.joints.keys() {
+        if !model.joints.iter().any(|j| &j.name == name) {
+            return Err(unknown_joint(scene, "servo.joints", name, model));
+        }
+    }
+    Ok(model
+        .joints
+        .iter()
+        .map(|j| {
+            let mut p = ServoParams::from_joint(j);
+            let apply = |p: &mut ServoParams, o: &ServoOverride| {
+                if let Some(v) = o.kp {
+                    p.kp = v;
+                }
+                if let Some(v) = o.kd {
+                    p.kd = v;
+                }
+                if let Some(v) = o.max_torque_n_m {
+                    p.max_torque = v;
+                }
+                if let Some(v) = o.max_speed_rad_s {
+                    p.max_speed = v;
+                }
+            };
+            apply(&mut p, &sec.all());
+            if let Some(o) = sec.joints.get(&j.name) {
+                apply(&mut p, o);
+            }
+            Servo::new(p)
+        })
+        .collect())
+}
+
+fn unknown_joint(scene: &LoadedScene, field: &str, name: &str, model: &RobotModel) -> Error {
+    let names: Vec<&str> = model.joints.iter().map(|j| j.name.as_str()).collect();
+    Error::input(format!(
+        "scene {}: {field}.{name}: robot '{}' has no joint '{name}'; its joints: {}",
+        scene.source,
+        model.name,
+        names.join(", ")
+    ))
+}
+
+fn start_pose(model: &RobotModel, scene: &LoadedScene) -> Result<StartPose> {
+    let r = &scene.scene.robot;
+    for name in r.joint_angles_rad.keys() {
+        if !model.joints.iter().any(|j| &j.name == name) {
+            return Err(unknown_joint(scene, "robot.joint_angles_rad", name, model));
+        }
+    }
+    let p = r.position_m;
+    Ok(StartPose {
+        root: Pose::from_parts(
+            Vector::new(p[0], p[1], p[2]),
+            Rotation::from_rotation_z(r.heading_deg.to_radians()),
+        ),
+        joint_positions: model
+            .joints
+            .iter()
+            .map(|j| r.joint_angles_rad.get(&j.name).copied().unwrap_or(0.0))
+            .collect(),
+    })
+}
+
+fn medium(scene: &LoadedScene) -> Box<dyn Medium> {
+    match &scene.scene.medium {
+        MediumSection::Vacuum {} => Box::new(Vacuum),
+        MediumSection::Floor {
+            height_m,
+            mu,
+            k,
+            gn,
+            slip_regularisation_m_s,
+        } => Box::new(Floor::new(
+            *height_m,
+            MediumSection::floor_law(*mu, *k, *gn, *slip_regularisation_m_s),
+        )),
+    }
+}
+
+/// Builds the simulation a scene describes.
+pub fn build(scene: &LoadedScene) -> Result<Setup> {
+    let model = load_robot(scene)?;
+    let s = &scene.scene;
+    let g = s.gravity_m_s2;
+    let robot = RobotBody::build(
+        &model,
+        &start_pose(&model, scene)?,
+        s.time.dt_s,
+        Vector::new(g[0], g[1], g[2]),
+    )?;
+    let servos = servo_params(&model, scene)?;
+    let body_length_m = model.body_length();
+    let (controller, gait, amplitude): (Box<dyn Controller>, _, _) = match &s.controller {
+        ControllerSection::Wave {
+            frequency_hz,
+            periods_on_body,
+            amplitude_over_wavelength,
+            joint_amplitude_rad,
+            ramp_s,
+            rate_hz,
+        } => {
+            let chain = body_chain(&model, *periods_on_body);
+            let theta0 = match (amplitude_over_wavelength, joint_amplitude_rad) {
+                (Some(a), _) => chain
+                    .amplitude_for(*a)
+                    .map_err(|e| Error::input(format!("scene {}: {e}", scene.source)))?,
+                (None, Some(t)) => *t,
+                (None, None) => {
+                    return Err(Error::input(format!(
+                        "scene {}: controller: give amplitude_over_wavelength or joint_amplitude_rad",
+                        scene.source
+                    )))
+                }
+            };
+            let wave = TravelingWave {
+                frequency_hz: *frequency_hz,
+                periods_on_body: *periods_on_body,
+                joint_amplitude_rad: theta0,
+                ramp_s: *ramp_s,
+                joints: model.joints.len(),
+                rate_hz: *rate_hz,
+            };
+            let gait = GaitInfo {
+                frequency_hz: *frequency_hz,
+                wavelength_m: chain.shape(theta0).wavelength_m,
+                ramp_s: *ramp_s,
+            };
+            (Box::new(wave), Some(gait), Some(theta0))
+        }
+    };
+    let sim = Simulation::new(model, robot, servos, controller, medium(scene))?;
+    Ok(Setup {
+        sim,
+        gait,
+        body_length_m,
+        joint_amplitude_rad: amplitude,
+    })
+}
