@@ -6,5 +6,6 @@ pub mod mesh;
 pub mod model;
 pub mod urdf;
 mod urdf_geom;
+mod urdf_tree;
 
 pub use model::{Geometry, JointKind, JointModel, LinkModel, RobotModel, ShapeModel};

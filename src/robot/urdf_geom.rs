@@ -131,7 +131,7 @@ fn has_volume(points: &[Vector]) -> bool {
     };
     let p1 = far(&|p| (*p - p0).length());
     let size = (p1 - p0).length();
-    if !(size > 0.0) {
+    if size <= 0.0 || size.is_nan() {
         return false;
     }
     let d = (p1 - p0) / size;
