@@ -8,6 +8,7 @@ pub mod multibody;
 pub mod servo;
 pub mod urdf;
 mod urdf_geom;
+mod urdf_tree;
 
 pub use model::{Geometry, JointKind, JointModel, LinkModel, RobotModel, ShapeModel};
 pub use multibody::{MotorCommand, RobotBody, StartPose};
