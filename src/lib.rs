@@ -12,3 +12,6 @@ pub mod scene;
 pub mod sim;
 pub mod metrics;
 pub mod setup;
+pub mod output;
+pub mod progress;
+pub mod run;

@@ -1,1 +1,113 @@
-fn main() {}
+//! The `sandswim` command line: parse, call the library, report errors.
+//! Exit status: 0 success, 2 bad input (usage, scene, URDF), 1 a run that failed.
+
+use clap::{Parser, Subcommand};
+use sandswim::scene::LoadedScene;
+use std::io::IsTerminal;
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+
+#[derive(Parser)]
+#[command(name = "sandswim", version, about = "Robots swimming through sand: URDF multibody in a granular medium")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run a scene (the built-in default scene when none is given).
+    Run {
+        /// Scene file (TOML).
+        scene: Option<PathBuf>,
+        /// Override a scene value: key.path=value (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+        /// Output directory (default: out/<scene name>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// Validate a robot file and print its links, joints, limits, mass and length.
+    Check {
+        /// URDF file.
+        robot: PathBuf,
+    },
+}
+
+fn main() -> ExitCode {
+    let cli = match Cli::try_parse() {
+        Ok(c) => c,
+        Err(e) => {
+            let code = if e.use_stderr() { 2 } else { 0 };
+            let _ = e.print();
+            return ExitCode::from(code);
+        }
+    };
+    match dispatch(cli.command) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(e.exit_code() as u8)
+        }
+    }
+}
+
+fn dispatch(cmd: Command) -> sandswim::Result<()> {
+    match cmd {
+        Command::Run { scene, set, out } => run(scene, set, out),
+        Command::Check { robot } => {
+            let model = sandswim::robot::urdf::load(&robot)?;
+            print!("{}", sandswim::robot::describe::describe(&model));
+            Ok(())
+        }
+    }
+}
+
+fn run(scene: Option<PathBuf>, set: Vec<String>, out: Option<PathBuf>) -> sandswim::Result<()> {
+    let loaded = match &scene {
+        Some(p) => LoadedScene::from_file(p, &set)?,
+        None => LoadedScene::builtin_default(&set)?,
+    };
+    let out_dir = out.unwrap_or_else(|| PathBuf::from("out").join(loaded.name()));
+    let interrupt = Arc::new(AtomicBool::new(false));
+    {
+        let flag = interrupt.clone();
+        // A second Ctrl-C while the first is being handled exits at once.
+        let _ = ctrlc::set_handler(move || {
+            if flag.swap(true, Ordering::SeqCst) {
+                std::process::exit(130);
+            }
+        });
+    }
+    let opts = sandswim::run::RunOptions {
+        progress: std::io::stderr().is_terminal(),
+        interrupt: Some(interrupt),
+    };
+    eprintln!(
+        "sandswim: running {} ({}), outputs in {}",
+        loaded.source,
+        loaded.scene.medium.kind(),
+        out_dir.display()
+    );
+    let summary = sandswim::run::run_scene(&loaded, &out_dir, &opts)?;
+    let fmt = |v: Option<f64>| v.map_or("n/a".to_string(), |x| format!("{x:.4}"));
+    println!(
+        "done: {:.3} s simulated in {:.1} s wall ({} steps)\n  forward speed {} m/s, \
+         wave speed {} m/s, eta {}, {} body lengths/cycle\n  joint tracking rms {} rad\n  \
+         summary: {}",
+        summary.sim_time_s,
+        summary.wall_time_s,
+        summary.steps,
+        fmt(summary.forward_speed_m_s),
+        fmt(summary.wave_speed_m_s),
+        fmt(summary.eta),
+        fmt(summary.body_lengths_per_cycle),
+        summary
+            .joint_tracking_rms_rad
+            .map_or("n/a".into(), |x| format!("{x:.2e}")),
+        out_dir.join("summary.json").display()
+    );
+    Ok(())
+}

@@ -12,6 +12,7 @@
 //!   actual angle).
 
 use crate::math::Vector;
+use crate::sim::JointArrays;
 
 /// Gait parameters the metrics need.
 #[derive(Clone, Copy, Debug)]
@@ -91,18 +92,20 @@ impl Metrics {
     }
 
     /// Records joint tracking and servo effort of one step at time `t`.
-    pub fn record_joints(&mut self, t: f64, targets: &[f64], angles: &[f64], torques: &[f64], vels: &[f64]) {
+    /// Tracking error is the controller's target against the angle at the start of the step
+    /// in which that target was in force.
+    pub fn record_joints(&mut self, t: f64, j: &JointArrays) {
         let ramp = self.gait.map(|g| g.ramp_s).unwrap_or(0.0);
         if t < ramp {
             return;
         }
-        for k in 0..targets.len() {
-            let e = targets[k] - angles[k];
+        for k in 0..j.targets.len() {
+            let e = j.targets[k].position - j.positions[k];
             self.tracking_sq += e * e;
-            self.torque_abs_sum += torques[k].abs();
-            self.power_sum += torques[k] * vels[k];
+            self.torque_abs_sum += j.torques[k].abs();
+            self.power_sum += j.torques[k] * j.velocities[k];
         }
-        self.tracking_n += targets.len() as u64;
+        self.tracking_n += j.targets.len() as u64;
         self.power_n += 1;
     }
 

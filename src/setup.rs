@@ -142,12 +142,13 @@ pub fn build(scene: &LoadedScene) -> Result<Setup> {
     let model = load_robot(scene)?;
     let s = &scene.scene;
     let g = s.gravity_m_s2;
-    let robot = RobotBody::build(
+    let mut robot = RobotBody::build(
         &model,
         &start_pose(&model, scene)?,
         s.time.dt_s,
         Vector::new(g[0], g[1], g[2]),
     )?;
+    robot.momentum_projection = s.robot.momentum_projection;
     let servos = servo_params(&model, scene)?;
     let body_length_m = model.body_length();
     let (controller, gait, amplitude): (Box<dyn Controller>, _, _) = match &s.controller {

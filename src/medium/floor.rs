@@ -84,3 +84,4 @@ impl Medium for Floor {
         Ok(())
     }
 }
+

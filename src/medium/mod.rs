@@ -14,7 +14,8 @@ use parry3d_f64::shape::SharedShape;
 /// Kinematic state of one robot link, world frame, as the medium sees it.
 #[derive(Clone, Copy, Debug)]
 pub struct LinkState {
-    /// Pose of the link frame (the URDF link frame) in the world.
+    /// Pose of the link's body frame in the world: the URDF link frame's axes, with its origin
+    /// at the link's centre of mass (`LinkShapes` are posed in this frame).
     pub pose: Pose,
     /// World position of the link's centre of mass.
     pub com: Vector,
@@ -31,7 +32,7 @@ impl LinkState {
     }
 }
 
-/// Collision geometry of one link: shapes posed in the link frame.
+/// Collision geometry of one link: shapes posed in the link's body frame (see `LinkState`).
 #[derive(Clone)]
 pub struct LinkShapes {
     pub name: String,

@@ -6,6 +6,20 @@
 //! sleep (motor changes would not wake them), user forces are reset every step before the
 //! medium's wrenches are added, motors use the force-based model with physical gains, and the
 //! start pose is applied as joint displacements followed by forward kinematics.
+//!
+//! Every rigid body's frame is placed at its link's centre of mass (link-frame axes): rapier
+//! 0.36 integrates a free multibody root's linear coordinate as the velocity of the body origin
+//! while the dynamics treat it as the centre-of-mass velocity, so a root whose centre of mass is
+//! off its origin drifts (measured: 2 cm per cycle for the sandfish gait in vacuum, momentum
+//! "conserved" by rapier's own read-out). With the origin at the centre of mass the two agree.
+//! Joint frames and shapes are shifted by −com accordingly.
+//!
+//! Linear momentum projection (on by default): rapier's reduced-coordinate integrator lets the
+//! total linear momentum drift by O(dt) (the mass matrix changes within the step); for the
+//! sandfish gait in vacuum that is a spurious swim of 1.1e-4 m/s at dt = 1e-5 s and 2.3e-4 m/s
+//! at 2e-5 s. After each step the root's linear velocity is shifted by the uniform δv that
+//! makes the momentum change equal the applied impulse (external forces and gravity)·dt. This
+//! changes no relative motion and no internal force; angular momentum is not projected.
 
 use super::model::{JointKind, RobotModel};
 use crate::error::{Error, Result};
@@ -52,6 +66,10 @@ pub struct RobotBody {
     mb_index: Option<MultibodyIndex>,
     /// rapier's multibody link id of model link i (cached: the lookup is a hash map).
     mb_link_ids: Vec<usize>,
+    /// Sum of the external forces applied for the coming step (N).
+    external_force: Vector,
+    /// Project the linear momentum after each step (see the module doc).
+    pub momentum_projection: bool,
 }
 
 fn motor_axis(kind: JointKind) -> (JointAxesMask, JointAxis, usize) {
@@ -89,10 +107,13 @@ impl RobotBody {
 
         let mut links = Vec::with_capacity(model.links.len());
         let mut shapes = Vec::with_capacity(model.links.len());
-        for (link, pose) in model.links.iter().zip(&zero_poses) {
-            let mprops = MassProperties::with_inertia_matrix(link.com, link.mass, link.inertia);
+        // Body frame = link frame shifted to the centre of mass.
+        let to_com = |i: usize| Pose::from_translation(model.links[i].com);
+        for (i, (link, pose)) in model.links.iter().zip(&zero_poses).enumerate() {
+            let pose = *pose * to_com(i);
+            let mprops = MassProperties::with_inertia_matrix(Vector::ZERO, link.mass, link.inertia);
             let rb = RigidBodyBuilder::dynamic()
-                .pose(*pose)
+                .pose(pose)
                 .additional_mass_properties(mprops)
                 .can_sleep(false)
                 .angular_damping(0.0)
@@ -107,7 +128,7 @@ impl RobotBody {
                         link.name
                     ))
                 })?;
-                link_shapes.push((s.pose, shape));
+                link_shapes.push((to_com(i).inverse() * s.pose, shape));
             }
             shapes.push(LinkShapes {
                 name: link.name.clone(),
@@ -123,8 +144,8 @@ impl RobotBody {
             // link origin.
             let align = Pose::from_rotation(Rotation::from_rotation_arc(Vector::X, j.axis));
             let mut builder = GenericJointBuilder::new(locked)
-                .local_frame1(j.origin * align)
-                .local_frame2(align)
+                .local_frame1(to_com(j.parent).inverse() * j.origin * align)
+                .local_frame2(to_com(j.child).inverse() * align)
                 .contacts_enabled(false)
                 .motor_model(axis, MotorModel::ForceBased)
                 .motor_max_force(axis, j.effort);
@@ -166,6 +187,8 @@ impl RobotBody {
             masses,
             mb_index,
             mb_link_ids,
+            external_force: Vector::ZERO,
+            momentum_projection: true,
         };
         body.clear_multibody_damping();
         body.apply_joint_friction(model);
@@ -208,7 +231,9 @@ impl RobotBody {
             }
         }
         mb.apply_displacements(&disp);
-        mb.forward_kinematics(&self.world.bodies, false);
+        // `true`: take the root pose from its rigid body (the start pose); the multibody's own
+        // free-joint coordinates are still the identity before the first step.
+        mb.forward_kinematics(&self.world.bodies, true);
         mb.update_rigid_bodies(&mut self.world.bodies, true);
     }
 
@@ -260,9 +285,10 @@ impl RobotBody {
         out.clear();
         for &h in &self.links {
             let rb = &self.world.bodies[h];
+            let pose = *rb.position();
             out.push(LinkState {
-                pose: *rb.position(),
-                com: rb.center_of_mass(),
+                pose,
+                com: pose.translation,
                 linvel: rb.linvel(),
                 angvel: rb.angvel(),
             });
@@ -281,6 +307,7 @@ impl RobotBody {
 
     /// Replaces last step's external forces with `wrenches` (rapier keeps user forces forever).
     pub fn apply_wrenches(&mut self, wrenches: &[Wrench]) {
+        self.external_force = wrenches.iter().map(|w| w.force).sum();
         for (&h, w) in self.links.iter().zip(wrenches) {
             let rb = &mut self.world.bodies[h];
             rb.reset_forces(false);
@@ -292,7 +319,42 @@ impl RobotBody {
 
     /// Advances the multibody by one dt.
     pub fn step(&mut self) {
+        if !self.momentum_projection || self.mb_index.is_none() {
+            self.world.step();
+            return;
+        }
+        let mass: f64 = self.masses.iter().sum();
+        let expected = self.momentum()
+            + (self.external_force + self.world.gravity * mass) * self.world.integration_parameters.dt;
         self.world.step();
+        let dv = (expected - self.momentum()) / mass;
+        self.shift_linear_velocity(dv);
+    }
+
+    /// Total linear momentum of the links (kg·m/s).
+    pub fn momentum(&self) -> Vector {
+        self.links
+            .iter()
+            .zip(&self.masses)
+            .map(|(&h, &m)| self.world.bodies[h].linvel() * m)
+            .sum()
+    }
+
+    /// Adds `dv` to the velocity of every link: the root's linear generalized velocity (world
+    /// frame for rapier's free joint), and each body's stored velocity so read-outs agree.
+    fn shift_linear_velocity(&mut self, dv: Vector) {
+        let Some(idx) = self.mb_index else { return };
+        if let Some(mb) = self.world.multibody_joints.get_multibody_mut(idx) {
+            let mut v = mb.generalized_velocity_mut();
+            for k in 0..3 {
+                v[k] += dv[k];
+            }
+        }
+        for &h in &self.links {
+            let rb = &mut self.world.bodies[h];
+            let lv = rb.linvel();
+            rb.set_linvel(lv + dv, false);
+        }
     }
 
     /// The time step rapier integrates with.

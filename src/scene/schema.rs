@@ -44,6 +44,13 @@ pub struct RobotSection {
     /// Start angle per joint name (rad); joints not named start at 0.
     #[serde(default)]
     pub joint_angles_rad: BTreeMap<String, f64>,
+    /// Correct rapier's O(dt) linear-momentum drift after each step (`robot::multibody`).
+    #[serde(default = "yes")]
+    pub momentum_projection: bool,
+}
+
+fn yes() -> bool {
+    true
 }
 
 /// Servo settings: defaults for every joint (from the URDF limits when absent) and per-joint
