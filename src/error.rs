@@ -42,10 +42,11 @@ impl Error {
             source,
         }
     }
-    /// Process exit status for this error: 2 for bad input, 1 otherwise.
+    /// Process exit status for this error: 2 for bad input (including a path that cannot be
+    /// read or written: the user named it), 1 for a run that failed.
     pub fn exit_code(&self) -> i32 {
         match self {
-            Error::Input(_) => 2,
+            Error::Input(_) | Error::Io { .. } => 2,
             _ => 1,
         }
     }

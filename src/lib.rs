@@ -7,11 +7,12 @@ pub mod medium;
 pub mod robot;
 
 pub use error::{Error, Result};
+pub mod bench;
 pub mod control;
-pub mod scene;
-pub mod sim;
 pub mod metrics;
-pub mod setup;
 pub mod output;
 pub mod progress;
 pub mod run;
+pub mod scene;
+pub mod setup;
+pub mod sim;

@@ -10,7 +10,11 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
 #[derive(Parser)]
-#[command(name = "sandswim", version, about = "Robots swimming through sand: URDF multibody in a granular medium")]
+#[command(
+    name = "sandswim",
+    version,
+    about = "Robots swimming through sand: URDF multibody in a granular medium"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -33,6 +37,22 @@ enum Command {
     Check {
         /// URDF file.
         robot: PathBuf,
+    },
+    /// Benchmarks (throughput; never pass/fail).
+    #[command(subcommand)]
+    Bench(BenchCmd),
+}
+
+#[derive(Subcommand)]
+enum BenchCmd {
+    /// The built-in 7-link robot alone, gaiting in vacuum.
+    Robot {
+        /// Simulated seconds to run.
+        #[arg(long, default_value_t = 2.0)]
+        sim_seconds: f64,
+        /// Time step (s).
+        #[arg(long, default_value_t = 1e-5)]
+        dt: f64,
     },
 }
 
@@ -60,6 +80,15 @@ fn dispatch(cmd: Command) -> sandswim::Result<()> {
         Command::Check { robot } => {
             let model = sandswim::robot::urdf::load(&robot)?;
             print!("{}", sandswim::robot::describe::describe(&model));
+            Ok(())
+        }
+        Command::Bench(BenchCmd::Robot { sim_seconds, dt }) => {
+            let r = sandswim::bench::bench_robot(sim_seconds, dt)?;
+            println!(
+                "robot {} ({} links), dt {:e} s: {} steps in {:.2} s wall\n  \
+                 {:.2} s wall per simulated second, {:.1} µs per step",
+                r.robot, r.links, r.dt_s, r.steps, r.wall_s, r.wall_s_per_sim_s, r.us_per_step
+            );
             Ok(())
         }
     }

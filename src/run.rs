@@ -128,5 +128,9 @@ fn fill(
     summary.joint_tracking_rms_rad = r.joint_tracking_rms_rad;
     summary.mean_abs_torque_n_m = r.mean_abs_torque_n_m;
     summary.mean_mechanical_power_w = r.mean_mechanical_power_w;
-    summary.wall_s_per_sim_s = if sim.time() > 0.0 { wall / sim.time() } else { 0.0 };
+    summary.wall_s_per_sim_s = if sim.time() > 0.0 {
+        wall / sim.time()
+    } else {
+        0.0
+    };
 }

@@ -84,4 +84,3 @@ impl Medium for Floor {
         Ok(())
     }
 }
-

@@ -325,7 +325,8 @@ impl RobotBody {
         }
         let mass: f64 = self.masses.iter().sum();
         let expected = self.momentum()
-            + (self.external_force + self.world.gravity * mass) * self.world.integration_parameters.dt;
+            + (self.external_force + self.world.gravity * mass)
+                * self.world.integration_parameters.dt;
         self.world.step();
         let dv = (expected - self.momentum()) / mass;
         self.shift_linear_velocity(dv);
@@ -367,4 +368,3 @@ impl RobotBody {
         self.links.len()
     }
 }
-

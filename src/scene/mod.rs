@@ -57,8 +57,8 @@ impl LoadedScene {
         let scene: Scene = if overrides.is_empty() {
             toml::from_str(text).map_err(|e| Error::input(format!("scene {source}: {e}")))?
         } else {
-            let mut table: toml::Table = toml::from_str(text)
-                .map_err(|e| Error::input(format!("scene {source}: {e}")))?;
+            let mut table: toml::Table =
+                toml::from_str(text).map_err(|e| Error::input(format!("scene {source}: {e}")))?;
             for o in overrides {
                 overrides::apply(&mut table, o)?;
             }

@@ -10,10 +10,7 @@ struct Check<'a> {
 
 impl Check<'_> {
     fn fail(&self, field: &str, value: impl std::fmt::Display, valid: &str) -> Error {
-        Error::input(format!(
-            "scene {}: {field} = {value}: {valid}",
-            self.source
-        ))
+        Error::input(format!("scene {}: {field} = {value}: {valid}", self.source))
     }
 
     fn positive(&self, field: &str, v: f64) -> Result<()> {

@@ -38,7 +38,10 @@ impl TravelingWave {
             return (1.0, 0.0);
         }
         let s = (t / self.ramp_s).max(0.0);
-        (3.0 * s * s - 2.0 * s * s * s, (6.0 * s - 6.0 * s * s) / self.ramp_s)
+        (
+            3.0 * s * s - 2.0 * s * s * s,
+            (6.0 * s - 6.0 * s * s) / self.ramp_s,
+        )
     }
 
     /// Phase lag of joint i (rad).

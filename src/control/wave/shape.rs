@@ -92,7 +92,7 @@ impl Chain {
                 best_t = t;
             }
         }
-        if !(a_over_lambda > 0.0) || a_over_lambda >= best_r {
+        if a_over_lambda.is_nan() || a_over_lambda <= 0.0 || a_over_lambda >= best_r {
             return Err(Error::input(format!(
                 "controller.amplitude_over_wavelength = {a_over_lambda}: this chain reaches at \
                  most A/λ ≈ {best_r:.3} (joint amplitude {best_t:.2} rad); use a value in (0, {best_r:.3})"
