@@ -1,6 +1,7 @@
 //! sandswim: robots that swim through sand — a URDF multibody (rapier) in a granular medium
 //! (DEM of Hertz–Coulomb spheres, or resistive force theory).
 
+pub mod cli_dem;
 pub mod error;
 pub mod math;
 pub mod medium;

@@ -68,7 +68,10 @@ pub enum Geometry {
         length: f64,
     },
     /// Convex hull of a mesh file's vertices (already scaled), in the shape frame.
-    ConvexMesh { points: Vec<Vector>, file: PathBuf },
+    ConvexMesh {
+        points: Vec<Vector>,
+        file: PathBuf,
+    },
 }
 
 /// Kind of a moving joint.

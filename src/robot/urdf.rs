@@ -6,5 +6,8 @@ use std::path::Path;
 
 /// Loads and validates a URDF file.
 pub fn load(path: &Path) -> Result<RobotModel> {
-    Err(Error::input(format!("{}: URDF loader not written yet", path.display())))
+    Err(Error::input(format!(
+        "{}: URDF loader not written yet",
+        path.display()
+    )))
 }

@@ -1,1 +1,503 @@
-//! Discrete element model of a granular bed (being written).
+//! Discrete element model of a granular bed: Hertz–Coulomb spheres (the seed paper's law,
+//! [`contact`]) in a box with a floor and walls or periodic sides ([`container`]), full Verlet
+//! lists on a uniform grid ([`grid`]), velocity Verlet ([`integrate`]), a stability watchdog
+//! ([`watchdog`]), bed building and files ([`bed`], [`lammps`]), VTK output ([`vtk`]) and a
+//! throughput benchmark ([`bench`]).
+//!
+//! One step of [`DemWorld`]: [`DemWorld::begin_step`] (half kick + drift + neighbour
+//! rebuild if needed), [`DemWorld::compute_forces`] (contacts and walls), then any number of
+//! [`DemWorld::add_force`] (the robot coupling adds its reactions here), then
+//! [`DemWorld::finish_step`] (second half kick + watchdog). [`DemWorld::step`] does all three.
+
+pub mod bed;
+pub mod bench;
+pub mod contact;
+pub mod container;
+pub mod forces;
+pub mod grid;
+pub mod integrate;
+pub mod lammps;
+pub mod particles;
+pub mod vtk;
+pub mod watchdog;
+
+pub use bed::{build_bed, Bed, BedSpec};
+pub use contact::{hertz_coulomb_force, ContactParams, PairParams};
+pub use container::Container;
+pub use particles::{ParticleState, Particles, SizeDistribution};
+pub use watchdog::{DtInfo, WatchdogParams};
+
+use crate::error::{Error, Result};
+use crate::math::{Vector, STANDARD_GRAVITY};
+use crate::medium::{LinkShapes, LinkState, Medium, Wrench};
+use forces::{ForceCtx, OverlapMax};
+use grid::{Grid, NeighbourList};
+
+/// Everything about a DEM world except the particles.
+#[derive(Clone, Debug, PartialEq)]
+pub struct DemConfig {
+    pub container: Container,
+    pub contact: ContactParams,
+    /// Gravity magnitude along −z (m/s²).
+    pub gravity: f64,
+    /// Time step; `None` = the watchdog's default (t_c/50).
+    pub dt: Option<f64>,
+    /// Verlet skin as a fraction of the largest diameter (LAMMPS bench: 0.1).
+    pub skin: f64,
+    /// Worker threads (≥ 1).
+    pub threads: usize,
+    pub watchdog: WatchdogParams,
+    /// Global viscous damping rate (1/s), force −γ·m·v; 0 for physics, > 0 to settle beds.
+    pub damping: f64,
+}
+
+impl DemConfig {
+    pub fn new(container: Container) -> Self {
+        DemConfig {
+            container,
+            contact: ContactParams::default(),
+            gravity: STANDARD_GRAVITY,
+            dt: None,
+            skin: 0.1,
+            threads: 1,
+            watchdog: WatchdogParams::default(),
+            damping: 0.0,
+        }
+    }
+}
+
+/// A particle as the coupling sees it. `pos` is the periodic image nearest the query.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ParticleView {
+    pub id: u32,
+    pub pos: Vector,
+    pub vel: Vector,
+    pub omega: Vector,
+    pub radius: f64,
+    pub mass: f64,
+}
+
+/// The DEM particle world.
+pub struct DemWorld {
+    cfg: DemConfig,
+    p: Particles,
+    nl: NeighbourList,
+    grid: Grid,
+    cell_start: Vec<u32>,
+    x_ref: Vec<Vector>,
+    pool: rayon::ThreadPool,
+    dt: f64,
+    dt_info: DtInfo,
+    skin: f64,
+    time: f64,
+    step: u64,
+    rebuilds: u64,
+    ke_ref: f64,
+    ke_floor: f64,
+    last_overlap: OverlapMax,
+}
+
+impl DemWorld {
+    /// A world with `states` (index = particle id).
+    pub fn new(cfg: DemConfig, states: &[ParticleState]) -> Result<DemWorld> {
+        cfg.container.validate("DEM")?;
+        cfg.contact.validate("DEM")?;
+        if states.is_empty() {
+            return Err(Error::input("DEM world needs at least one particle"));
+        }
+        if !(cfg.skin > 0.0 && cfg.skin.is_finite()) || cfg.threads == 0 {
+            return Err(Error::input(format!(
+                "DEM skin {} must be > 0 and threads {} ≥ 1",
+                cfg.skin, cfg.threads
+            )));
+        }
+        let p = Particles::from_states(states)?;
+        let m_min = (0..p.len())
+            .map(|i| p.mass(i))
+            .fold(f64::INFINITY, f64::min);
+        let dt_info = DtInfo::new(m_min, cfg.contact.k, cfg.watchdog.v_char);
+        let dt = cfg.dt.unwrap_or(dt_info.default_dt);
+        if !(dt > 0.0 && dt.is_finite()) {
+            return Err(Error::input(format!("DEM dt = {dt} must be positive")));
+        }
+        let dmax = 2.0 * p.radius.iter().cloned().fold(0.0, f64::max);
+        let n = p.len() as f64;
+        let m_mean = (0..p.len()).map(|i| p.mass(i)).sum::<f64>() / n;
+        let d_mean = 2.0 * p.radius.iter().sum::<f64>() / n;
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(cfg.threads)
+            .build()
+            .map_err(|e| Error::run(format!("cannot start {} DEM threads: {e}", cfg.threads)))?;
+        let mut w = DemWorld {
+            skin: cfg.skin * dmax,
+            ke_floor: n * m_mean * cfg.gravity.abs().max(STANDARD_GRAVITY) * d_mean,
+            cfg,
+            p,
+            nl: NeighbourList::default(),
+            grid: Grid {
+                n: [1; 3],
+                cell: [1.0; 3],
+                z0: 0.0,
+            },
+            cell_start: Vec::new(),
+            x_ref: Vec::new(),
+            pool,
+            dt,
+            dt_info,
+            time: 0.0,
+            step: 0,
+            rebuilds: 0,
+            ke_ref: 0.0,
+            last_overlap: OverlapMax::default(),
+        };
+        w.rebuild()?;
+        w.ke_ref = w.p.kinetic_energy();
+        w.compute_forces()?;
+        Ok(w)
+    }
+
+    fn ctx(&self) -> ForceCtx<'_> {
+        ctx_of(&self.cfg)
+    }
+
+    /// Wraps, sorts by cell and rebuilds the Verlet lists.
+    fn rebuild(&mut self) -> Result<()> {
+        for x in self.p.pos.iter_mut() {
+            *x = self.cfg.container.wrap(*x);
+        }
+        let dmax = 2.0 * self.p.radius.iter().cloned().fold(0.0, f64::max);
+        let grid = Grid::new(&self.cfg.container, dmax + self.skin, &self.p.pos)?;
+        let perm = grid::cell_order(&grid, &self.p.pos);
+        self.p.permute(&perm);
+        self.nl = NeighbourList::build(
+            &grid,
+            &self.cfg.container,
+            &self.p.pos,
+            &self.p.radius,
+            self.skin,
+            &self.pool,
+        );
+        let mut cs = vec![0u32; grid.cell_count() + 1];
+        for &x in &self.p.pos {
+            cs[grid.cell_of(x) + 1] += 1;
+        }
+        for k in 1..cs.len() {
+            cs[k] += cs[k - 1];
+        }
+        self.cell_start = cs;
+        self.grid = grid;
+        self.x_ref.clone_from(&self.p.pos);
+        self.rebuilds += 1;
+        Ok(())
+    }
+
+    fn g(&self) -> Vector {
+        Vector::new(0.0, 0.0, -self.cfg.gravity)
+    }
+
+    /// First half of a step: half kick with the current forces, drift, neighbour rebuild when
+    /// some particle moved more than skin/2 since the last one.
+    pub fn begin_step(&mut self) -> Result<()> {
+        let g = self.g();
+        let d2 = integrate::kick_drift(&mut self.p, &self.x_ref, self.dt, g, &self.pool);
+        if !d2.is_finite() || d2 > 0.25 * self.skin * self.skin {
+            if !d2.is_finite() {
+                // the kick check of the last step missed it only if forces went non-finite
+                let id = (0..self.p.len())
+                    .find(|&i| !self.p.pos[i].is_finite())
+                    .map_or(0, |i| self.p.id[i]);
+                return Err(watchdog::non_finite(
+                    self.step,
+                    self.time,
+                    id,
+                    self.dt,
+                    &self.dt_info,
+                ));
+            }
+            self.rebuild()?;
+        }
+        Ok(())
+    }
+
+    /// Contact and wall forces at the drifted positions (overwrites external forces).
+    pub fn compute_forces(&mut self) -> Result<()> {
+        let ctx = ctx_of(&self.cfg);
+        let worst = forces::compute(&mut self.p, &self.nl, &ctx, &self.pool);
+        self.last_overlap = worst;
+        if !(worst.ratio <= self.cfg.watchdog.max_overlap) {
+            return Err(watchdog::overlap(
+                self.step,
+                self.time,
+                self.p.id[worst.slot],
+                worst.ratio,
+                self.cfg.watchdog.max_overlap,
+                self.dt,
+                &self.dt_info,
+            ));
+        }
+        Ok(())
+    }
+
+    /// Adds an external force (at the centre) and torque to particle `id`, after
+    /// [`compute_forces`](Self::compute_forces) and before [`finish_step`](Self::finish_step).
+    #[inline]
+    pub fn add_force(&mut self, id: u32, force: Vector, torque: Vector) {
+        let s = self.p.slot_of[id as usize] as usize;
+        self.p.force[s] += force;
+        self.p.torque[s] += torque;
+    }
+
+    /// Adds force `f` acting at world point `at` (e.g. a body contact point) to particle `id`.
+    pub fn add_force_at(&mut self, id: u32, f: Vector, at: Vector) {
+        let s = self.p.slot_of[id as usize] as usize;
+        let r = self.nearest_image(at, self.p.pos[s]);
+        self.p.force[s] += f;
+        self.p.torque[s] += (at - r).cross(f);
+    }
+
+    /// Second half kick, then the watchdog.
+    pub fn finish_step(&mut self) -> Result<()> {
+        let g = self.g();
+        let (_vmax2, bad) = integrate::kick(&mut self.p, self.dt, g, &self.pool);
+        self.step += 1;
+        self.time += self.dt;
+        if let Some(s) = bad {
+            return Err(watchdog::non_finite(
+                self.step,
+                self.time,
+                self.p.id[s],
+                self.dt,
+                &self.dt_info,
+            ));
+        }
+        if self.step % self.cfg.watchdog.check_every.max(1) == 0 {
+            let ke = self.p.kinetic_energy();
+            let reference = self.ke_ref.max(self.ke_floor);
+            if ke > self.cfg.watchdog.ke_growth * reference {
+                return Err(watchdog::energy(
+                    self.step,
+                    self.time,
+                    ke,
+                    reference,
+                    self.cfg.watchdog.ke_growth,
+                    self.dt,
+                    &self.dt_info,
+                ));
+            }
+            self.ke_ref = ke;
+        }
+        Ok(())
+    }
+
+    /// One full step with no external forces.
+    pub fn step(&mut self) -> Result<()> {
+        self.begin_step()?;
+        self.compute_forces()?;
+        self.finish_step()
+    }
+
+    /// `n` steps.
+    pub fn run(&mut self, n: usize) -> Result<()> {
+        for _ in 0..n {
+            self.step()?;
+        }
+        Ok(())
+    }
+
+    /// The periodic image of `x` nearest to `near`.
+    fn nearest_image(&self, x: Vector, near: Vector) -> Vector {
+        let c = &self.cfg.container;
+        let mut r = x;
+        for a in 0..2 {
+            if c.periodic[a] {
+                let l = c.size[a];
+                r[a] -= l * ((r[a] - near[a]) / l).round();
+            }
+        }
+        r
+    }
+
+    /// Calls `f` for every particle whose sphere may touch the box `[lo, hi]` (spheres whose
+    /// centre lies within `lo − r … hi + r`), with the periodic image nearest the box.
+    /// Uses the grid of the last rebuild; particles moved less than skin/2 since.
+    pub fn for_each_in_aabb(&self, lo: Vector, hi: Vector, mut f: impl FnMut(ParticleView)) {
+        let rmax = 0.5 * self.grid_min_cell_diameter();
+        let margin = rmax + 0.5 * self.skin;
+        let c = &self.cfg.container;
+        let g = &self.grid;
+        let mut range = [(0i64, 0i64); 3];
+        for a in 0..3 {
+            let z0 = if a == 2 { g.z0 } else { 0.0 };
+            let l0 = ((lo[a] - margin - z0) / g.cell[a]).floor() as i64;
+            let h0 = ((hi[a] + margin - z0) / g.cell[a]).floor() as i64;
+            let n = g.n[a] as i64;
+            range[a] = if a < 2 && c.periodic[a] {
+                if h0 - l0 + 1 >= n {
+                    (0, n - 1)
+                } else {
+                    (l0, h0)
+                }
+            } else {
+                (l0.max(0), h0.min(n - 1))
+            };
+        }
+        let centre = 0.5 * (lo + hi);
+        for z in range[2].0..=range[2].1 {
+            for y in range[1].0..=range[1].1 {
+                for x in range[0].0..=range[0].1 {
+                    let (xu, yu) = (x.rem_euclid(g.n[0] as i64), y.rem_euclid(g.n[1] as i64));
+                    let cell = xu as usize + g.n[0] * (yu as usize + g.n[1] * z as usize);
+                    for s in self.cell_start[cell]..self.cell_start[cell + 1] {
+                        let s = s as usize;
+                        let pos = self.nearest_image(self.p.pos[s], centre);
+                        let r = self.p.radius[s];
+                        let inside = (0..3).all(|a| pos[a] >= lo[a] - r && pos[a] <= hi[a] + r);
+                        if inside {
+                            f(ParticleView {
+                                id: self.p.id[s],
+                                pos,
+                                vel: self.p.vel[s],
+                                omega: self.p.omega[s],
+                                radius: r,
+                                mass: self.p.mass(s),
+                            });
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    fn grid_min_cell_diameter(&self) -> f64 {
+        self.grid.cell[0]
+            .min(self.grid.cell[1])
+            .min(self.grid.cell[2])
+            - self.skin
+    }
+
+    /// Total force each wall exerts on the particles: floor, x−, x+, y−, y+.
+    pub fn wall_reactions(&self) -> [Vector; 5] {
+        forces::wall_reactions(&self.p, &self.ctx())
+    }
+
+    pub fn particle(&self, id: u32) -> ParticleView {
+        let s = self.p.slot_of[id as usize] as usize;
+        ParticleView {
+            id,
+            pos: self.p.pos[s],
+            vel: self.p.vel[s],
+            omega: self.p.omega[s],
+            radius: self.p.radius[s],
+            mass: self.p.mass(s),
+        }
+    }
+    /// States in id order.
+    pub fn states(&self) -> Vec<ParticleState> {
+        self.p.states()
+    }
+    /// Raw arrays (slot order; `particles().id[slot]` is the id).
+    pub fn particles(&self) -> &Particles {
+        &self.p
+    }
+    pub fn len(&self) -> usize {
+        self.p.len()
+    }
+    pub fn is_empty(&self) -> bool {
+        self.p.is_empty()
+    }
+    pub fn dt(&self) -> f64 {
+        self.dt
+    }
+    /// Changes the step (accepted as given; the watchdog watches).
+    pub fn set_dt(&mut self, dt: f64) -> Result<()> {
+        if !(dt > 0.0 && dt.is_finite()) {
+            return Err(Error::input(format!("DEM dt = {dt} must be positive")));
+        }
+        self.dt = dt;
+        Ok(())
+    }
+    pub fn dt_info(&self) -> DtInfo {
+        self.dt_info
+    }
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+    pub fn step_count(&self) -> u64 {
+        self.step
+    }
+    pub fn rebuild_count(&self) -> u64 {
+        self.rebuilds
+    }
+    pub fn config(&self) -> &DemConfig {
+        &self.cfg
+    }
+    /// Sets the global viscous damping rate (1/s).
+    pub fn set_damping(&mut self, gamma: f64) {
+        self.cfg.damping = gamma;
+    }
+    pub fn kinetic_energy(&self) -> f64 {
+        self.p.kinetic_energy()
+    }
+    /// Gravitational potential energy relative to z = 0.
+    pub fn potential_energy(&self) -> f64 {
+        (0..self.p.len())
+            .map(|i| self.p.mass(i) * self.cfg.gravity * self.p.pos[i].z)
+            .sum()
+    }
+    /// Largest overlap / smaller radius in the last force pass.
+    pub fn max_overlap_ratio(&self) -> f64 {
+        self.last_overlap.ratio
+    }
+    /// Approximate bytes of state per particle (arrays, reference positions, lists).
+    pub fn bytes_per_particle(&self) -> f64 {
+        let n = self.p.len() as f64;
+        (Particles::bytes_per_particle() + std::mem::size_of::<Vector>()) as f64
+            + (self.nl.bytes() + 4 * self.cell_start.len()) as f64 / n
+    }
+    /// Mean Verlet-list length per particle.
+    pub fn mean_neighbours(&self) -> f64 {
+        self.nl.entries.len() as f64 / self.p.len() as f64
+    }
+}
+
+fn ctx_of(cfg: &DemConfig) -> ForceCtx<'_> {
+    ForceCtx {
+        container: &cfg.container,
+        shifts: cfg.container.shifts(),
+        pp: cfg.contact.particle_particle(),
+        pw: cfg.contact.particle_wall(),
+        damping: cfg.damping,
+    }
+}
+
+/// The DEM medium. Until the robot coupling lands, the wrenches on links are zero.
+pub struct DemMedium {
+    pub world: DemWorld,
+}
+
+impl Medium for DemMedium {
+    fn kind(&self) -> &'static str {
+        "dem"
+    }
+    fn link_wrenches(
+        &mut self,
+        _time: f64,
+        _links: &[LinkState],
+        _shapes: &[LinkShapes],
+        _out: &mut [Wrench],
+    ) -> Result<()> {
+        Ok(())
+    }
+    /// Advances by `dt` in whole DEM steps of at most the world's dt.
+    fn advance(&mut self, dt: f64) -> Result<()> {
+        let base = self.world.dt;
+        let n = (dt / base - 1e-9).ceil().max(1.0) as usize;
+        self.world.dt = dt / n as f64;
+        let r = self.world.run(n);
+        self.world.dt = base;
+        r
+    }
+    fn particle_count(&self) -> usize {
+        self.world.len()
+    }
+}

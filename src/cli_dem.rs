@@ -1,0 +1,90 @@
+//! Command-line front ends of the DEM engine: `sandswim bed SPEC.toml -o FILE` and
+//! `sandswim bench dem --particles N --threads T`. The binary wires these `Args` into its
+//! subcommand enum.
+
+use crate::error::{Error, Result};
+use crate::medium::dem::bed::{build_bed, BedSpec};
+use crate::medium::dem::bench::bench_dem;
+use clap::Args;
+use std::io::IsTerminal;
+use std::path::PathBuf;
+
+/// Build and settle a bed from a TOML spec, save it as a bed file.
+#[derive(Args, Debug, Clone)]
+pub struct BedArgs {
+    /// Bed spec (TOML).
+    pub spec: PathBuf,
+    /// Output bed file.
+    #[arg(short, long)]
+    pub output: PathBuf,
+    /// Worker threads (results are identical for any count).
+    #[arg(short, long, default_value_t = 1)]
+    pub threads: usize,
+}
+
+/// Measure DEM throughput on the settled 6 mm reference bed.
+#[derive(Args, Debug, Clone)]
+pub struct BenchDemArgs {
+    /// Target particle count (the 10 108-sphere bed is replicated to about this).
+    #[arg(long, default_value_t = 100_000)]
+    pub particles: usize,
+    #[arg(long, default_value_t = 1)]
+    pub threads: usize,
+    /// Timed steps (default: about 5e7 particle-steps, at least 200).
+    #[arg(long)]
+    pub steps: Option<usize>,
+    /// Print the report as JSON.
+    #[arg(long)]
+    pub json: bool,
+}
+
+pub fn run_bed(args: &BedArgs) -> Result<()> {
+    let spec = BedSpec::load(&args.spec)?;
+    let bar = std::io::stderr().is_terminal().then(|| {
+        let b = indicatif::ProgressBar::new(1000);
+        b.set_style(
+            indicatif::ProgressStyle::with_template("{spinner} pouring [{elapsed}] {msg}")
+                .unwrap_or_else(|_| indicatif::ProgressStyle::default_spinner()),
+        );
+        b
+    });
+    let bed = build_bed(&spec, args.threads, |p| {
+        if let Some(b) = &bar {
+            b.set_message(format!(
+                "t = {:.3} s (max {:.1}), KE/(m g d) = {:.2e} (target {:.1e}){}",
+                p.time,
+                p.max_time,
+                p.ke_ratio,
+                p.ke_threshold,
+                if p.relaxing { ", relaxing" } else { "" }
+            ));
+            b.tick();
+        }
+    })?;
+    if let Some(b) = bar {
+        b.finish_and_clear();
+    }
+    bed.save(&args.output)?;
+    eprintln!(
+        "bed: {} particles, packing fraction {:.3}, surface height {:.4} m → {}",
+        bed.states.len(),
+        bed.meta.packing_fraction,
+        bed.meta.surface_height,
+        args.output.display()
+    );
+    Ok(())
+}
+
+pub fn run_bench(args: &BenchDemArgs) -> Result<()> {
+    if args.particles == 0 || args.threads == 0 {
+        return Err(Error::input("--particles and --threads must be ≥ 1"));
+    }
+    let steps = args.steps.unwrap_or((50_000_000 / args.particles).max(200));
+    let r = bench_dem(args.particles, args.threads, steps)?;
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&r).unwrap_or_default());
+    } else {
+        println!("{r}");
+    }
+    Ok(())
+}

@@ -1,0 +1,88 @@
+//! DEM throughput benchmark on the settled 6 mm plastic bed of the LAMMPS yardstick
+//! (`shared/peers/beds/bed_plastic6mm.data.gz`, embedded), replicated in x and y like
+//! `run_lammps_bench.sh` does (factor F = round(N/10108), split rx × ry as square as possible),
+//! dt = 1e-5 s, skin 0.1 d.
+
+use super::bed::Bed;
+use super::lammps::read_lammps_bytes;
+use crate::error::Result;
+use std::time::Instant;
+
+const BED_GZ: &[u8] = include_bytes!("../../../tests/fixtures/bed_plastic6mm.data.gz");
+
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct BenchReport {
+    pub particles: usize,
+    pub threads: usize,
+    pub steps: usize,
+    pub wall_s: f64,
+    pub particle_steps_per_s: f64,
+    pub bytes_per_particle: f64,
+    /// Wall-clock seconds per simulated second.
+    pub wall_per_sim_s: f64,
+    pub neighbour_rebuilds: u64,
+    pub mean_neighbours: f64,
+}
+
+impl std::fmt::Display for BenchReport {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "DEM bench: {} particles, {} threads, {} steps in {:.3} s\n\
+             particle-steps/s {:.4e}\nbytes/particle {:.0}\nwall s per simulated s {:.1}\n\
+             neighbour rebuilds {}, mean list length {:.1}",
+            self.particles,
+            self.threads,
+            self.steps,
+            self.wall_s,
+            self.particle_steps_per_s,
+            self.bytes_per_particle,
+            self.wall_per_sim_s,
+            self.neighbour_rebuilds,
+            self.mean_neighbours
+        )
+    }
+}
+
+/// The embedded LAMMPS bed (10 108 spheres, periodic x/y).
+pub fn reference_bed() -> Result<Bed> {
+    read_lammps_bytes(BED_GZ, [true, true], "embedded bed_plastic6mm.data.gz")
+}
+
+/// Replication factors like run_lammps_bench.sh.
+pub fn factors(n: usize, base: usize) -> (usize, usize) {
+    let f = ((n + base / 2) / base).max(1);
+    let mut ry = 1;
+    let mut i = 1;
+    while i * i <= f {
+        if f % i == 0 {
+            ry = i;
+        }
+        i += 1;
+    }
+    (f / ry, ry)
+}
+
+pub fn bench_dem(particles: usize, threads: usize, steps: usize) -> Result<BenchReport> {
+    let base = reference_bed()?;
+    let (rx, ry) = factors(particles, base.states.len());
+    let bed = base.replicate(rx, ry)?;
+    let mut w = bed.world(threads.max(1), Some(1e-5))?;
+    w.run(50)?; // warm-up: caches, first rebuilds
+    let r0 = w.rebuild_count();
+    let t0 = Instant::now();
+    w.run(steps)?;
+    let wall = t0.elapsed().as_secs_f64();
+    let n = w.len();
+    Ok(BenchReport {
+        particles: n,
+        threads,
+        steps,
+        wall_s: wall,
+        particle_steps_per_s: (n * steps) as f64 / wall,
+        bytes_per_particle: w.bytes_per_particle(),
+        wall_per_sim_s: wall / (steps as f64 * w.dt()),
+        neighbour_rebuilds: w.rebuild_count() - r0,
+        mean_neighbours: w.mean_neighbours(),
+    })
+}

@@ -1,0 +1,200 @@
+//! The contact law of the seed paper (Eq. 2), as pure functions.
+//!
+//! Normal:  `Fn = k·δ^1.5 + Gn·δ̇·δ^0.5`, with δ the overlap and δ̇ = −(v_rel·n) its rate of
+//! growth (the paper writes `− Gn·vn·δ^0.5` with vn the separation speed; either way the
+//! damping resists both compression and expansion). `k` and `Gn` are used as given (no radius
+//! scaling), exactly as in the paper and in `shared/peers/contact.lmp`.
+//!
+//! Choices the paper leaves open, all explicit parameters here:
+//! * **Clamp** `Fn ≥ 0`: a separating pair never attracts (the damping term could otherwise
+//!   pull the spheres together just before they part).
+//! * **Regularised Coulomb** friction: `Fs = −µ·Fn·vt / max(|vt|, v_reg)`, i.e.
+//!   `|Fs| = µ·Fn·min(1, |vt|/v_reg)`, opposing the tangential slip velocity `vt` of the
+//!   contact points (ω×r terms included). Below the slip scale `v_reg` (default 1e-4 m/s) the
+//!   force ramps linearly, which avoids chattering of an exact sign function at zero slip;
+//!   LAMMPS' `linear_nohistory` with x_γt = 100 regularises at ≈ 0.1–1 mm/s, the same order.
+//!   There is no tangential spring, so a bed creeps very slowly (slip ≲ v_reg) instead of
+//!   holding static friction exactly.
+//! * **Walls** (floor, side walls) use the same law with sphere–plane geometry (δ = r − distance
+//!   to the plane) and their own µ (default 0.27, LAMMPS' `muwall`).
+//! * The contact point sits at the middle of the overlap lens: the lever arm of sphere i is
+//!   `r_i − δ/2` (for a wall `r − δ`, the contact point is on the plane).
+//!
+//! Body–particle contacts (the coupling) call [`hertz_coulomb_force`] with [`PairParams`] built
+//! from `mu_bp`.
+
+use crate::math::Vector;
+use serde::{Deserialize, Serialize};
+
+/// Parameters of the law for the whole medium (per pair type µ).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ContactParams {
+    /// Hardness k of `k·δ^1.5` (kg s⁻² m⁻¹ᐟ²); paper: 2e5.
+    pub k: f64,
+    /// Damping Gn of `Gn·δ̇·δ^0.5` (kg s⁻¹ m⁻¹ᐟ²); paper: 5.
+    pub gn: f64,
+    /// Particle–particle friction; paper: 0.08.
+    pub mu_pp: f64,
+    /// Particle–wall (floor and side walls) friction; LAMMPS bench: 0.27.
+    pub mu_wall: f64,
+    /// Body(robot)–particle friction; paper: 0.27. Used by the coupling.
+    pub mu_bp: f64,
+    /// Slip-speed scale of the regularised Coulomb law (m/s).
+    pub v_reg: f64,
+}
+
+impl Default for ContactParams {
+    fn default() -> Self {
+        ContactParams {
+            k: 2e5,
+            gn: 5.0,
+            mu_pp: 0.08,
+            mu_wall: 0.27,
+            mu_bp: 0.27,
+            v_reg: 1e-4,
+        }
+    }
+}
+
+impl ContactParams {
+    /// Law for one pair type with friction `mu`.
+    pub fn pair(&self, mu: f64) -> PairParams {
+        PairParams {
+            k: self.k,
+            gn: self.gn,
+            mu,
+            v_reg: self.v_reg,
+        }
+    }
+    pub fn particle_particle(&self) -> PairParams {
+        self.pair(self.mu_pp)
+    }
+    pub fn particle_wall(&self) -> PairParams {
+        self.pair(self.mu_wall)
+    }
+    pub fn body_particle(&self) -> PairParams {
+        self.pair(self.mu_bp)
+    }
+
+    /// Checks ranges; `what` names the place for the message.
+    pub fn validate(&self, what: &str) -> crate::Result<()> {
+        let checks = [
+            ("k", self.k, self.k > 0.0),
+            ("gn", self.gn, self.gn >= 0.0),
+            ("mu_pp", self.mu_pp, self.mu_pp >= 0.0),
+            ("mu_wall", self.mu_wall, self.mu_wall >= 0.0),
+            ("mu_bp", self.mu_bp, self.mu_bp >= 0.0),
+            ("v_reg", self.v_reg, self.v_reg > 0.0),
+        ];
+        for (name, v, ok) in checks {
+            if !(ok && v.is_finite()) {
+                return Err(crate::Error::input(format!(
+                    "{what}: contact.{name} = {v} is invalid (k, v_reg must be > 0; gn, µ ≥ 0)"
+                )));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The law for one pair type.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PairParams {
+    pub k: f64,
+    pub gn: f64,
+    pub mu: f64,
+    pub v_reg: f64,
+}
+
+/// Magnitude of the normal force for overlap `delta` > 0 and overlap rate `delta_dot`
+/// (positive while approaching), clamped at zero.
+#[inline(always)]
+pub fn normal_force(delta: f64, delta_dot: f64, p: &PairParams) -> f64 {
+    let s = delta.sqrt();
+    (s * (p.k * delta + p.gn * delta_dot)).max(0.0)
+}
+
+/// Contact force on body A from body B.
+///
+/// * `delta`: overlap (m); no force for `delta ≤ 0`.
+/// * `n`: unit normal pointing from B towards A (the direction A is pushed).
+/// * `v_rel`: velocity of A's material contact point minus B's (ω×r terms included).
+///
+/// Returns `(normal force vector, tangential force vector)` on A; B gets the opposite.
+#[inline(always)]
+pub fn hertz_coulomb_force(
+    delta: f64,
+    n: Vector,
+    v_rel: Vector,
+    p: &PairParams,
+) -> (Vector, Vector) {
+    if delta <= 0.0 {
+        return (Vector::ZERO, Vector::ZERO);
+    }
+    let vn = v_rel.dot(n); // separation speed
+    let fn_mag = normal_force(delta, -vn, p);
+    let vt = v_rel - vn * n;
+    let vt_len = vt.length();
+    let ft = vt * (-p.mu * fn_mag / vt_len.max(p.v_reg));
+    (fn_mag * n, ft)
+}
+
+/// Undamped Hertz collision time of `m_eff·δ'' = −k·δ^1.5` at impact speed `v`:
+/// `t_c = 2.9432·δ_max/v` with `δ_max = (5·m_eff·v²/(4k))^(2/5)`. Damping lengthens the real
+/// contact (792 vs 733 µs for 6 mm plastic at 0.1 m/s), so this is the conservative number
+/// for choosing dt.
+pub fn hertz_collision_time(m_eff: f64, k: f64, v: f64) -> f64 {
+    let delta_max = (5.0 * m_eff * v * v / (4.0 * k)).powf(0.4);
+    2.943_2 * delta_max / v
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn no_force_without_overlap() {
+        let p = ContactParams::default().particle_particle();
+        let (f, t) = hertz_coulomb_force(-1e-6, Vector::Z, Vector::X, &p);
+        assert_eq!(f, Vector::ZERO);
+        assert_eq!(t, Vector::ZERO);
+    }
+
+    #[test]
+    fn static_normal_force_is_k_delta_to_1_5() {
+        let p = ContactParams::default().particle_particle();
+        let (f, t) = hertz_coulomb_force(1e-4, Vector::Z, Vector::ZERO, &p);
+        assert!((f.z - 2e5 * 1e-6).abs() < 1e-12);
+        assert_eq!(t, Vector::ZERO);
+    }
+
+    #[test]
+    fn damping_resists_approach_and_clamps_on_fast_separation() {
+        let p = ContactParams::default().particle_particle();
+        // approaching: v_rel · n < 0
+        let (f_in, _) = hertz_coulomb_force(1e-4, Vector::Z, -Vector::Z, &p);
+        assert!(f_in.z > 2e5 * 1e-6);
+        // separating fast: the damping would exceed the spring, clamp to zero
+        let (f_out, _) = hertz_coulomb_force(1e-4, Vector::Z, 100.0 * Vector::Z, &p);
+        assert_eq!(f_out.z, 0.0);
+    }
+
+    #[test]
+    fn friction_is_mu_fn_above_v_reg_and_linear_below() {
+        let p = ContactParams::default().particle_particle();
+        let (f, t) = hertz_coulomb_force(1e-4, Vector::Z, Vector::new(1.0, 0.0, 0.0), &p);
+        assert!((t.length() - p.mu * f.z).abs() < 1e-15);
+        assert!(t.x < 0.0);
+        let (f2, t2) = hertz_coulomb_force(1e-4, Vector::Z, Vector::new(0.5e-4, 0.0, 0.0), &p);
+        assert!((t2.length() - 0.5 * p.mu * f2.z).abs() < 1e-15);
+    }
+
+    #[test]
+    fn collision_time_matches_physics_md_order() {
+        // 6 mm plastic pair at 1 m/s: physics.md lists 504 µs with damping; undamped is shorter.
+        let m = 1030.0 * std::f64::consts::PI / 6.0 * 0.006f64.powi(3);
+        let t = hertz_collision_time(m / 2.0, 2e5, 1.0);
+        assert!(t > 4.5e-4 && t < 5.04e-4, "{t}");
+    }
+}
