@@ -55,7 +55,7 @@ pub fn factors(n: usize, base: usize) -> (usize, usize) {
     let mut ry = 1;
     let mut i = 1;
     while i * i <= f {
-        if f % i == 0 {
+        if f.is_multiple_of(i) {
             ry = i;
         }
         i += 1;

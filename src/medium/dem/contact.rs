@@ -8,13 +8,21 @@
 //! Choices the paper leaves open, all explicit parameters here:
 //! * **Clamp** `Fn ≥ 0`: a separating pair never attracts (the damping term could otherwise
 //!   pull the spheres together just before they part).
-//! * **Regularised Coulomb** friction: `Fs = −µ·Fn·vt / max(|vt|, v_reg)`, i.e.
-//!   `|Fs| = µ·Fn·min(1, |vt|/v_reg)`, opposing the tangential slip velocity `vt` of the
-//!   contact points (ω×r terms included). Below the slip scale `v_reg` (default 1e-4 m/s) the
-//!   force ramps linearly, which avoids chattering of an exact sign function at zero slip;
-//!   LAMMPS' `linear_nohistory` with x_γt = 100 regularises at ≈ 0.1–1 mm/s, the same order.
-//!   There is no tangential spring, so a bed creeps very slowly (slip ≲ v_reg) instead of
-//!   holding static friction exactly.
+//! * **Regularised Coulomb** friction opposing the tangential slip velocity `vt` of the
+//!   contact points (ω×r terms included):
+//!   `|Fs| = min(µ·Fn, µ·Fn·|vt|/v_reg, γt·|vt|)` with `γt = x_γt·Gn·√δ`.
+//!   Above the slip scale it is exactly Coulomb, µ·Fn. Below, it ramps linearly; the two ramps
+//!   are there for two reasons:
+//!   - `v_reg` (default 1e-4 m/s) is the slip-speed scale: no exact sign function at zero slip.
+//!   - `γt` caps the ramp's slope. With `v_reg` alone the slope µ·Fn/v_reg grows with the load:
+//!     at the bottom of a 13 cm bed (Fn ≈ 20·m·g) the tangential "viscosity" makes the explicit
+//!     step unstable unless dt ≲ 1e-6 s (measured: friction chatter, wall loads 30 % off the
+//!     weight at dt = 1e-5). `γt = x_γt·Gn·√δ` is exactly LAMMPS' `tangential
+//!     linear_nohistory x_γt µ` (shared/peers/contact.lmp, x_γt = 100), whose slope grows only
+//!     as Fn^(1/3) and is stable at t_c/50. Set `x_gt = 0` to use the v_reg ramp alone.
+//!
+//!   There is no tangential spring, so a bed creeps very slowly (slip ≲ 1 mm/s under shear)
+//!   instead of holding static friction exactly.
 //! * **Walls** (floor, side walls) use the same law with sphere–plane geometry (δ = r − distance
 //!   to the plane) and their own µ (default 0.27, LAMMPS' `muwall`).
 //! * The contact point sits at the middle of the overlap lens: the lever arm of sphere i is
@@ -42,6 +50,8 @@ pub struct ContactParams {
     pub mu_bp: f64,
     /// Slip-speed scale of the regularised Coulomb law (m/s).
     pub v_reg: f64,
+    /// Slope cap of the friction ramp in units of Gn·√δ (LAMMPS x_γt); 0 = no cap.
+    pub x_gt: f64,
 }
 
 impl Default for ContactParams {
@@ -53,6 +63,7 @@ impl Default for ContactParams {
             mu_wall: 0.27,
             mu_bp: 0.27,
             v_reg: 1e-4,
+            x_gt: 100.0,
         }
     }
 }
@@ -65,6 +76,7 @@ impl ContactParams {
             gn: self.gn,
             mu,
             v_reg: self.v_reg,
+            x_gt: self.x_gt,
         }
     }
     pub fn particle_particle(&self) -> PairParams {
@@ -86,6 +98,7 @@ impl ContactParams {
             ("mu_wall", self.mu_wall, self.mu_wall >= 0.0),
             ("mu_bp", self.mu_bp, self.mu_bp >= 0.0),
             ("v_reg", self.v_reg, self.v_reg > 0.0),
+            ("x_gt", self.x_gt, self.x_gt >= 0.0),
         ];
         for (name, v, ok) in checks {
             if !(ok && v.is_finite()) {
@@ -105,6 +118,7 @@ pub struct PairParams {
     pub gn: f64,
     pub mu: f64,
     pub v_reg: f64,
+    pub x_gt: f64,
 }
 
 /// Magnitude of the normal force for overlap `delta` > 0 and overlap rate `delta_dot`
@@ -113,6 +127,21 @@ pub struct PairParams {
 pub fn normal_force(delta: f64, delta_dot: f64, p: &PairParams) -> f64 {
     let s = delta.sqrt();
     (s * (p.k * delta + p.gn * delta_dot)).max(0.0)
+}
+
+/// Normal force magnitude and the friction coefficient `c` such that `Fs = −c·vt`, for
+/// overlap `delta` > 0, overlap rate `delta_dot` and slip speed `vt_len`.
+#[inline(always)]
+pub fn normal_and_friction(delta: f64, delta_dot: f64, vt_len: f64, p: &PairParams) -> (f64, f64) {
+    let s = delta.sqrt();
+    let fn_mag = (s * (p.k * delta + p.gn * delta_dot)).max(0.0);
+    let coulomb = p.mu * fn_mag / vt_len.max(p.v_reg);
+    let c = if p.x_gt > 0.0 {
+        coulomb.min(p.x_gt * p.gn * s)
+    } else {
+        coulomb
+    };
+    (fn_mag, c)
 }
 
 /// Contact force on body A from body B.
@@ -133,11 +162,9 @@ pub fn hertz_coulomb_force(
         return (Vector::ZERO, Vector::ZERO);
     }
     let vn = v_rel.dot(n); // separation speed
-    let fn_mag = normal_force(delta, -vn, p);
     let vt = v_rel - vn * n;
-    let vt_len = vt.length();
-    let ft = vt * (-p.mu * fn_mag / vt_len.max(p.v_reg));
-    (fn_mag * n, ft)
+    let (fn_mag, c) = normal_and_friction(delta, -vn, vt.length(), p);
+    (fn_mag * n, -c * vt)
 }
 
 /// Undamped Hertz collision time of `m_eff·δ'' = −k·δ^1.5` at impact speed `v`:
@@ -186,8 +213,12 @@ mod tests {
         let (f, t) = hertz_coulomb_force(1e-4, Vector::Z, Vector::new(1.0, 0.0, 0.0), &p);
         assert!((t.length() - p.mu * f.z).abs() < 1e-15);
         assert!(t.x < 0.0);
-        let (f2, t2) = hertz_coulomb_force(1e-4, Vector::Z, Vector::new(0.5e-4, 0.0, 0.0), &p);
-        assert!((t2.length() - 0.5 * p.mu * f2.z).abs() < 1e-15);
+        let q = PairParams { x_gt: 0.0, ..p };
+        let (f2, t2) = hertz_coulomb_force(1e-4, Vector::Z, Vector::new(0.5e-4, 0.0, 0.0), &q);
+        assert!((t2.length() - 0.5 * q.mu * f2.z).abs() < 1e-15);
+        // with the LAMMPS cap the slope is x_gt·Gn·√δ
+        let (_, t3) = hertz_coulomb_force(1e-4, Vector::Z, Vector::new(1e-6, 0.0, 0.0), &p);
+        assert!((t3.length() - 100.0 * 5.0 * 1e-2 * 1e-6).abs() < 1e-18);
     }
 
     #[test]

@@ -4,7 +4,7 @@
 //! no atomics are needed and the result is bitwise the same for any thread count. Every pair
 //! is evaluated twice (once from each side); that costs flops but no synchronisation.
 
-use super::contact::{normal_force, PairParams};
+use super::contact::{normal_and_friction, PairParams};
 use super::container::{wall_contact, Container};
 use super::grid::{NeighbourList, SLOT_BITS, SLOT_MASK};
 use super::particles::Particles;
@@ -35,7 +35,7 @@ pub fn compute(
     p: &mut Particles,
     nl: &NeighbourList,
     ctx: &ForceCtx,
-    pool: &rayon::ThreadPool,
+    pool: Option<&rayon::ThreadPool>,
 ) -> OverlapMax {
     let Particles {
         pos,
@@ -49,37 +49,47 @@ pub fn compute(
     } = p;
     let (pos, vel, omega, radius, inv_mass) =
         (&pos[..], &vel[..], &omega[..], &radius[..], &inv_mass[..]);
-    pool.install(|| {
-        force
-            .par_chunks_mut(CHUNK)
-            .zip(torque.par_chunks_mut(CHUNK))
+    let chunk = |(ch, (fc, tc)): (usize, (&mut [Vector], &mut [Vector]))| {
+        let mut worst = OverlapMax::default();
+        for (k, (fo, to)) in fc.iter_mut().zip(tc.iter_mut()).enumerate() {
+            let i = ch * CHUNK + k;
+            let (f, t, ratio) = particle_force(i, pos, vel, omega, radius, nl, ctx);
+            let mut f = f;
+            if ctx.damping > 0.0 {
+                f -= ctx.damping / inv_mass[i] * vel[i];
+            }
+            *fo = f;
+            *to = t;
+            if ratio > worst.ratio {
+                worst = OverlapMax { ratio, slot: i };
+            }
+        }
+        worst
+    };
+    // ties go to the lower slot, so the report is thread-count independent
+    let pick = |a: OverlapMax, b: OverlapMax| {
+        if b.ratio > a.ratio || (b.ratio == a.ratio && b.slot < a.slot) {
+            b
+        } else {
+            a
+        }
+    };
+    match pool {
+        Some(pool) => pool.install(|| {
+            force
+                .par_chunks_mut(CHUNK)
+                .zip(torque.par_chunks_mut(CHUNK))
+                .enumerate()
+                .map(chunk)
+                .reduce(OverlapMax::default, pick)
+        }),
+        None => force
+            .chunks_mut(CHUNK)
+            .zip(torque.chunks_mut(CHUNK))
             .enumerate()
-            .map(|(ch, (fc, tc))| {
-                let mut worst = OverlapMax::default();
-                for (k, (fo, to)) in fc.iter_mut().zip(tc.iter_mut()).enumerate() {
-                    let i = ch * CHUNK + k;
-                    let (f, t, ratio) = particle_force(i, pos, vel, omega, radius, nl, ctx);
-                    let mut f = f;
-                    if ctx.damping > 0.0 {
-                        f -= ctx.damping / inv_mass[i] * vel[i];
-                    }
-                    *fo = f;
-                    *to = t;
-                    if ratio > worst.ratio {
-                        worst = OverlapMax { ratio, slot: i };
-                    }
-                }
-                worst
-            })
-            .reduce(OverlapMax::default, |a, b| {
-                // ties go to the lower slot, so the report is thread-count independent
-                if b.ratio > a.ratio || (b.ratio == a.ratio && b.slot < a.slot) {
-                    b
-                } else {
-                    a
-                }
-            })
-    })
+            .map(chunk)
+            .fold(OverlapMax::default(), pick),
+    }
 }
 
 /// Force, torque and worst overlap ratio of particle `i`.
@@ -120,9 +130,9 @@ fn particle_force(
         // contact-point velocity of i minus that of j: vi + ωi×(−ai n) − (vj + ωj×(aj n))
         let v_rel = vi - vel[j] - (ai * wi + aj * omega[j]).cross(n);
         let vn = v_rel.dot(n);
-        let fn_mag = normal_force(delta, -vn, pp);
         let vt = v_rel - vn * n;
-        let ft = vt * (-pp.mu * fn_mag / vt.length().max(pp.v_reg));
+        let (fn_mag, c) = normal_and_friction(delta, -vn, vt.length(), pp);
+        let ft = -c * vt;
         f += fn_mag * n + ft;
         t -= ai * n.cross(ft);
         worst = worst.max(delta / ri.min(rj));

@@ -115,7 +115,7 @@ impl NeighbourList {
         pos: &[Vector],
         radius: &[f64],
         skin: f64,
-        pool: &rayon::ThreadPool,
+        pool: Option<&rayon::ThreadPool>,
     ) -> NeighbourList {
         let n = pos.len();
         let cells: Vec<u32> = pos.iter().map(|&p| grid.cell_of(p) as u32).collect();
@@ -129,59 +129,59 @@ impl NeighbourList {
         let shifts = c.shifts();
         let [nx, ny, nz] = grid.n;
         const CHUNK: usize = 2048;
-        let chunks: Vec<(Vec<u32>, Vec<u32>)> = pool.install(|| {
-            (0..n.div_ceil(CHUNK))
-                .into_par_iter()
-                .map(|ch| {
-                    let lo = ch * CHUNK;
-                    let hi = (lo + CHUNK).min(n);
-                    let mut counts = Vec::with_capacity(hi - lo);
-                    let mut list = Vec::with_capacity((hi - lo) * 16);
-                    for i in lo..hi {
-                        let before = list.len();
-                        let xi = pos[i];
-                        let ri = radius[i] + skin;
-                        let ci = cells[i] as usize;
-                        let (cx, cy, cz) = (ci % nx, (ci / nx) % ny, ci / (nx * ny));
-                        for dz in -1i64..=1 {
-                            let z = cz as i64 + dz;
-                            if z < 0 || z >= nz as i64 {
-                                continue;
-                            }
-                            for dy in -1i64..=1 {
-                                let (y, sy) = match wrap_axis(cy as i64 + dy, ny, c.periodic[1]) {
-                                    Some(v) => v,
-                                    None => continue,
-                                };
-                                for dx in -1i64..=1 {
-                                    let (x, sx) = match wrap_axis(cx as i64 + dx, nx, c.periodic[0])
-                                    {
-                                        Some(v) => v,
-                                        None => continue,
-                                    };
-                                    let s = (sx + 3 * sy) as usize;
-                                    let cell = x + nx * (y + ny * z as usize);
-                                    let xs = xi - shifts[s];
-                                    let (a, b) = (cell_start[cell], cell_start[cell + 1]);
-                                    for j in a..b {
-                                        let ju = j as usize;
-                                        if ju == i {
-                                            continue;
-                                        }
-                                        let cut = ri + radius[ju];
-                                        if (xs - pos[ju]).length_squared() < cut * cut {
-                                            list.push(j | ((s as u32) << SLOT_BITS));
-                                        }
-                                    }
+        let chunk = |ch: usize| {
+            let lo = ch * CHUNK;
+            let hi = (lo + CHUNK).min(n);
+            let mut counts = Vec::with_capacity(hi - lo);
+            let mut list = Vec::with_capacity((hi - lo) * 16);
+            for i in lo..hi {
+                let before = list.len();
+                let xi = pos[i];
+                let ri = radius[i] + skin;
+                let ci = cells[i] as usize;
+                let (cx, cy, cz) = (ci % nx, (ci / nx) % ny, ci / (nx * ny));
+                for dz in -1i64..=1 {
+                    let z = cz as i64 + dz;
+                    if z < 0 || z >= nz as i64 {
+                        continue;
+                    }
+                    for dy in -1i64..=1 {
+                        let (y, sy) = match wrap_axis(cy as i64 + dy, ny, c.periodic[1]) {
+                            Some(v) => v,
+                            None => continue,
+                        };
+                        for dx in -1i64..=1 {
+                            let (x, sx) = match wrap_axis(cx as i64 + dx, nx, c.periodic[0]) {
+                                Some(v) => v,
+                                None => continue,
+                            };
+                            let s = (sx + 3 * sy) as usize;
+                            let cell = x + nx * (y + ny * z as usize);
+                            let xs = xi - shifts[s];
+                            let (a, b) = (cell_start[cell], cell_start[cell + 1]);
+                            for j in a..b {
+                                let ju = j as usize;
+                                if ju == i {
+                                    continue;
+                                }
+                                let cut = ri + radius[ju];
+                                if (xs - pos[ju]).length_squared() < cut * cut {
+                                    list.push(j | ((s as u32) << SLOT_BITS));
                                 }
                             }
                         }
-                        counts.push((list.len() - before) as u32);
                     }
-                    (counts, list)
-                })
-                .collect()
-        });
+                }
+                counts.push((list.len() - before) as u32);
+            }
+            (counts, list)
+        };
+        let chunks: Vec<(Vec<u32>, Vec<u32>)> = match pool {
+            Some(pool) => {
+                pool.install(|| (0..n.div_ceil(CHUNK)).into_par_iter().map(chunk).collect())
+            }
+            None => (0..n.div_ceil(CHUNK)).map(chunk).collect(),
+        };
         let total: usize = chunks.iter().map(|c| c.1.len()).sum();
         let mut start = Vec::with_capacity(n + 1);
         let mut entries = Vec::with_capacity(total);

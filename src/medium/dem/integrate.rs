@@ -19,7 +19,7 @@ pub fn kick_drift(
     x_ref: &[Vector],
     dt: f64,
     g: Vector,
-    pool: &rayon::ThreadPool,
+    pool: Option<&rayon::ThreadPool>,
 ) -> f64 {
     let h = 0.5 * dt;
     let Particles {
@@ -34,24 +34,38 @@ pub fn kick_drift(
     } = p;
     let (force, torque, inv_mass, inv_inertia) =
         (&force[..], &torque[..], &inv_mass[..], &inv_inertia[..]);
-    pool.install(|| {
-        pos.par_chunks_mut(CHUNK)
-            .zip(vel.par_chunks_mut(CHUNK))
-            .zip(omega.par_chunks_mut(CHUNK))
+    type C3<'a> = (
+        usize,
+        ((&'a mut [Vector], &'a mut [Vector]), &'a mut [Vector]),
+    );
+    let chunk = |(ch, ((xc, vc), wc)): C3| {
+        let mut worst = 0.0f64;
+        for k in 0..xc.len() {
+            let i = ch * CHUNK + k;
+            vc[k] += h * (force[i] * inv_mass[i] + g);
+            wc[k] += h * inv_inertia[i] * torque[i];
+            xc[k] += dt * vc[k];
+            worst = worst.max((xc[k] - x_ref[i]).length_squared());
+        }
+        worst
+    };
+    match pool {
+        Some(pool) => pool.install(|| {
+            pos.par_chunks_mut(CHUNK)
+                .zip(vel.par_chunks_mut(CHUNK))
+                .zip(omega.par_chunks_mut(CHUNK))
+                .enumerate()
+                .map(chunk)
+                .reduce(|| 0.0, f64::max)
+        }),
+        None => pos
+            .chunks_mut(CHUNK)
+            .zip(vel.chunks_mut(CHUNK))
+            .zip(omega.chunks_mut(CHUNK))
             .enumerate()
-            .map(|(ch, ((xc, vc), wc))| {
-                let mut worst = 0.0f64;
-                for k in 0..xc.len() {
-                    let i = ch * CHUNK + k;
-                    vc[k] += h * (force[i] * inv_mass[i] + g);
-                    wc[k] += h * inv_inertia[i] * torque[i];
-                    xc[k] += dt * vc[k];
-                    worst = worst.max((xc[k] - x_ref[i]).length_squared());
-                }
-                worst
-            })
-            .reduce(|| 0.0, f64::max)
-    })
+            .map(chunk)
+            .fold(0.0, f64::max),
+    }
 }
 
 /// Second half kick. Returns the largest squared speed and the first slot whose state is not
@@ -60,7 +74,7 @@ pub fn kick(
     p: &mut Particles,
     dt: f64,
     g: Vector,
-    pool: &rayon::ThreadPool,
+    pool: Option<&rayon::ThreadPool>,
 ) -> (f64, Option<usize>) {
     let h = 0.5 * dt;
     let Particles {
@@ -80,35 +94,42 @@ pub fn kick(
         &inv_mass[..],
         &inv_inertia[..],
     );
-    pool.install(|| {
-        vel.par_chunks_mut(CHUNK)
-            .zip(omega.par_chunks_mut(CHUNK))
+    let chunk = |(ch, (vc, wc)): (usize, (&mut [Vector], &mut [Vector]))| {
+        let mut vmax2 = 0.0f64;
+        let mut bad = None;
+        for k in 0..vc.len() {
+            let i = ch * CHUNK + k;
+            vc[k] += h * (force[i] * inv_mass[i] + g);
+            wc[k] += h * inv_inertia[i] * torque[i];
+            let v2 = vc[k].length_squared();
+            let ok = v2.is_finite() && wc[k].is_finite() && pos[i].is_finite();
+            if !ok && bad.is_none() {
+                bad = Some(i);
+            }
+            vmax2 = vmax2.max(v2);
+        }
+        (vmax2, bad)
+    };
+    let join = |a: (f64, Option<usize>), b: (f64, Option<usize>)| {
+        let bad = match (a.1, b.1) {
+            (Some(x), Some(y)) => Some(x.min(y)),
+            (x, y) => x.or(y),
+        };
+        (a.0.max(b.0), bad)
+    };
+    match pool {
+        Some(pool) => pool.install(|| {
+            vel.par_chunks_mut(CHUNK)
+                .zip(omega.par_chunks_mut(CHUNK))
+                .enumerate()
+                .map(chunk)
+                .reduce(|| (0.0, None), join)
+        }),
+        None => vel
+            .chunks_mut(CHUNK)
+            .zip(omega.chunks_mut(CHUNK))
             .enumerate()
-            .map(|(ch, (vc, wc))| {
-                let mut vmax2 = 0.0f64;
-                let mut bad = None;
-                for k in 0..vc.len() {
-                    let i = ch * CHUNK + k;
-                    vc[k] += h * (force[i] * inv_mass[i] + g);
-                    wc[k] += h * inv_inertia[i] * torque[i];
-                    let v2 = vc[k].length_squared();
-                    let ok = v2.is_finite() && wc[k].is_finite() && pos[i].is_finite();
-                    if !ok && bad.is_none() {
-                        bad = Some(i);
-                    }
-                    vmax2 = vmax2.max(v2);
-                }
-                (vmax2, bad)
-            })
-            .reduce(
-                || (0.0, None),
-                |a, b| {
-                    let bad = match (a.1, b.1) {
-                        (Some(x), Some(y)) => Some(x.min(y)),
-                        (x, y) => x.or(y),
-                    };
-                    (a.0.max(b.0), bad)
-                },
-            )
-    })
+            .map(chunk)
+            .fold((0.0, None), join),
+    }
 }

@@ -85,7 +85,9 @@ pub struct DemWorld {
     grid: Grid,
     cell_start: Vec<u32>,
     x_ref: Vec<Vector>,
-    pool: rayon::ThreadPool,
+    /// None: run serially on the caller's thread (1 thread, or too few particles to split;
+    /// results are identical either way, and this avoids a cross-thread hand-off per phase).
+    pool: Option<rayon::ThreadPool>,
     dt: f64,
     dt_info: DtInfo,
     skin: f64,
@@ -124,10 +126,18 @@ impl DemWorld {
         let n = p.len() as f64;
         let m_mean = (0..p.len()).map(|i| p.mass(i)).sum::<f64>() / n;
         let d_mean = 2.0 * p.radius.iter().sum::<f64>() / n;
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(cfg.threads)
-            .build()
-            .map_err(|e| Error::run(format!("cannot start {} DEM threads: {e}", cfg.threads)))?;
+        let pool = if cfg.threads > 1 && p.len() > 2048 {
+            Some(
+                rayon::ThreadPoolBuilder::new()
+                    .num_threads(cfg.threads)
+                    .build()
+                    .map_err(|e| {
+                        Error::run(format!("cannot start {} DEM threads: {e}", cfg.threads))
+                    })?,
+            )
+        } else {
+            None
+        };
         let mut w = DemWorld {
             skin: cfg.skin * dmax,
             ke_floor: n * m_mean * cfg.gravity.abs().max(STANDARD_GRAVITY) * d_mean,
@@ -175,7 +185,7 @@ impl DemWorld {
             &self.p.pos,
             &self.p.radius,
             self.skin,
-            &self.pool,
+            self.pool.as_ref(),
         );
         let mut cs = vec![0u32; grid.cell_count() + 1];
         for &x in &self.p.pos {
@@ -199,7 +209,7 @@ impl DemWorld {
     /// some particle moved more than skin/2 since the last one.
     pub fn begin_step(&mut self) -> Result<()> {
         let g = self.g();
-        let d2 = integrate::kick_drift(&mut self.p, &self.x_ref, self.dt, g, &self.pool);
+        let d2 = integrate::kick_drift(&mut self.p, &self.x_ref, self.dt, g, self.pool.as_ref());
         if !d2.is_finite() || d2 > 0.25 * self.skin * self.skin {
             if !d2.is_finite() {
                 // the kick check of the last step missed it only if forces went non-finite
@@ -222,9 +232,9 @@ impl DemWorld {
     /// Contact and wall forces at the drifted positions (overwrites external forces).
     pub fn compute_forces(&mut self) -> Result<()> {
         let ctx = ctx_of(&self.cfg);
-        let worst = forces::compute(&mut self.p, &self.nl, &ctx, &self.pool);
+        let worst = forces::compute(&mut self.p, &self.nl, &ctx, self.pool.as_ref());
         self.last_overlap = worst;
-        if !(worst.ratio <= self.cfg.watchdog.max_overlap) {
+        if worst.ratio.is_nan() || worst.ratio > self.cfg.watchdog.max_overlap {
             return Err(watchdog::overlap(
                 self.step,
                 self.time,
@@ -258,7 +268,7 @@ impl DemWorld {
     /// Second half kick, then the watchdog.
     pub fn finish_step(&mut self) -> Result<()> {
         let g = self.g();
-        let (_vmax2, bad) = integrate::kick(&mut self.p, self.dt, g, &self.pool);
+        let (_vmax2, bad) = integrate::kick(&mut self.p, self.dt, g, self.pool.as_ref());
         self.step += 1;
         self.time += self.dt;
         if let Some(s) = bad {
@@ -270,7 +280,10 @@ impl DemWorld {
                 &self.dt_info,
             ));
         }
-        if self.step % self.cfg.watchdog.check_every.max(1) == 0 {
+        if self
+            .step
+            .is_multiple_of(self.cfg.watchdog.check_every.max(1))
+        {
             let ke = self.p.kinetic_energy();
             let reference = self.ke_ref.max(self.ke_floor);
             if ke > self.cfg.watchdog.ke_growth * reference {

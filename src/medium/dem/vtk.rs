@@ -29,7 +29,7 @@ impl VtkSeries {
 
     /// Writes a frame if the world's step count is a multiple of `every`.
     pub fn maybe_write(&mut self, w: &DemWorld) -> Result<()> {
-        if w.step_count() % self.every == 0 {
+        if w.step_count().is_multiple_of(self.every) {
             self.write(w)?;
         }
         Ok(())

@@ -9,7 +9,9 @@
 //!   watchdog watches), but the watchdog's message names it as the likely cause.
 //!
 //! Checks (stop with `Error::Run` naming cause, step and fix): non-finite state, an overlap
-//! beyond `max_overlap` of the smaller radius (default 10 %: a settled 6 mm bed has ≈ 0.1 %),
+//! beyond `max_overlap` of the smaller radius (default 30 %: the law is soft — a settled 6 mm
+//! bed has ≈ 0.1 %, but a head-on pair impact at 1 m/s reaches 5.6 % and at 3 m/s 13 %, a wall
+//! impact 1.3× more — so only tunnelling or impacts ≳ 8 m/s exceed it),
 //! and kinetic-energy blow-up: every `check_every` steps the total kinetic energy may grow by
 //! at most `ke_growth` (default 100×) over `max(previous check, N·m·g·d)`; the floor term
 //! keeps a bed starting at rest from tripping it.
@@ -31,7 +33,7 @@ pub struct WatchdogParams {
 impl Default for WatchdogParams {
     fn default() -> Self {
         WatchdogParams {
-            max_overlap: 0.1,
+            max_overlap: 0.3,
             ke_growth: 100.0,
             check_every: 50,
             v_char: 1.0,

@@ -1,0 +1,41 @@
+//! The force loop gathers per particle over full neighbour lists in a fixed order, so the
+//! result must not depend on the thread count: bitwise identical states after 1000 steps of a
+//! stirred bed (the LAMMPS reference bed, 10 108 spheres, periodic x/y, with random velocities
+//! of ±0.1 m/s so particles cross periodic boundaries and lists are rebuilt).
+
+use sandswim::math::Vector;
+use sandswim::medium::dem::bench::reference_bed;
+use sandswim::medium::dem::particles::SplitMix64;
+
+fn run(threads: usize) -> (Vec<u64>, u64) {
+    let mut bed = reference_bed().unwrap();
+    let mut rng = SplitMix64::new(11);
+    for s in bed.states.iter_mut() {
+        let mut v = || rng.uniform(-0.1, 0.1);
+        s.vel = Vector::new(v(), v(), v());
+    }
+    let mut w = bed.world(threads, Some(1e-5)).unwrap();
+    w.run(1000).unwrap();
+    let bits = w
+        .states()
+        .iter()
+        .flat_map(|s| {
+            [s.pos, s.vel, s.omega]
+                .into_iter()
+                .flat_map(|v| v.to_array())
+        })
+        .map(f64::to_bits)
+        .collect();
+    (bits, w.rebuild_count())
+}
+
+#[test]
+fn one_and_two_threads_give_bitwise_identical_states() {
+    let (a, rebuilds) = run(1);
+    let (b, _) = run(2);
+    assert!(
+        rebuilds > 2,
+        "the run should exercise neighbour rebuilds ({rebuilds})"
+    );
+    assert!(a == b, "states differ between 1 and 2 threads");
+}
