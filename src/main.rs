@@ -2,6 +2,7 @@
 //! Exit status: 0 success, 2 bad input (usage, scene, URDF), 1 a run that failed.
 
 use clap::{Parser, Subcommand};
+use sandswim::cli_dem;
 use sandswim::scene::LoadedScene;
 use std::io::IsTerminal;
 use std::path::PathBuf;
@@ -38,6 +39,8 @@ enum Command {
         /// URDF file.
         robot: PathBuf,
     },
+    /// Build and settle a DEM bed from a TOML spec and save it.
+    Bed(cli_dem::BedArgs),
     /// Benchmarks (throughput; never pass/fail).
     #[command(subcommand)]
     Bench(BenchCmd),
@@ -45,6 +48,8 @@ enum Command {
 
 #[derive(Subcommand)]
 enum BenchCmd {
+    /// DEM particle throughput on the settled 6 mm bed.
+    Dem(cli_dem::BenchDemArgs),
     /// The built-in 7-link robot alone, gaiting in vacuum.
     Robot {
         /// Simulated seconds to run.
@@ -82,6 +87,8 @@ fn dispatch(cmd: Command) -> sandswim::Result<()> {
             print!("{}", sandswim::robot::describe::describe(&model));
             Ok(())
         }
+        Command::Bed(a) => cli_dem::run_bed(&a),
+        Command::Bench(BenchCmd::Dem(a)) => cli_dem::run_bench(&a),
         Command::Bench(BenchCmd::Robot { sim_seconds, dt }) => {
             let r = sandswim::bench::bench_robot(sim_seconds, dt)?;
             println!(
