@@ -1,5 +1,6 @@
 //! The paper's contact law (Eq. 2), shared by every medium that touches the robot:
-//! Fn = k·δ^1.5 − Gn·vn·δ^0.5, clamped at Fn ≥ 0 (no attraction while separating), and
+//! Fn = k·δ^1.5 − Gn·vn·δ^0.5 (vn the normal separation speed, so the damping resists both
+//! compression and expansion), clamped at Fn ≥ 0 (no attraction while separating), and
 //! Coulomb friction Fs = µ·Fn opposing the tangential slip, regularised below a slip-speed
 //! scale v_reg (|Fs| = µ·Fn·|vt|/v_reg for |vt| < v_reg) so that resting contacts do not
 //! chatter between ±µFn.
@@ -59,8 +60,10 @@ impl HertzCoulomb {
     #[inline]
     pub fn force(&self, delta: f64, n: Vector, v_rel: Vector) -> Vector {
         let sqrt_d = delta.sqrt();
+        // The paper's −Gn·vn·δ^0.5 with vn the separation speed: damping adds to the force
+        // while the overlap grows and subtracts while it shrinks (dissipative).
         let vn_approach = -v_rel.dot(n);
-        let fn_mag = (self.k * delta * sqrt_d - self.gn * vn_approach * sqrt_d).max(0.0);
+        let fn_mag = (self.k * delta * sqrt_d + self.gn * vn_approach * sqrt_d).max(0.0);
         let vt = v_rel - n * v_rel.dot(n);
         let slip = vt.length();
         let ft = if slip > 0.0 {
@@ -89,6 +92,14 @@ mod tests {
         let law = HertzCoulomb::paper(0.3);
         let f = law.force(1e-4, Vector::Z, Vector::new(0.1, 0.0, 0.0));
         assert!((f.x + 0.3 * f.z).abs() < 1e-12);
+    }
+
+    #[test]
+    fn damping_resists_approach() {
+        let law = HertzCoulomb::paper(0.3);
+        let still = law.force(1e-4, Vector::Z, Vector::ZERO).z;
+        let approaching = law.force(1e-4, Vector::Z, Vector::new(0.0, 0.0, -0.1)).z;
+        assert!((approaching - still - 5.0 * 0.1 * 1e-2).abs() < 1e-12);
     }
 
     #[test]
