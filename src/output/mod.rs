@@ -3,6 +3,7 @@
 
 pub mod summary;
 pub mod timeseries;
+pub mod vtk_robot;
 
 use crate::error::{Error, Result};
 use std::io::Write;
