@@ -4,6 +4,7 @@
 
 use crate::error::{Error, Result};
 use crate::metrics::Metrics;
+use crate::output::midline::MidlineRecorder;
 use crate::output::summary::Summary;
 use crate::output::timeseries::TimeSeries;
 use crate::output::write_atomic;
@@ -69,6 +70,8 @@ pub fn run_scene(scene: &LoadedScene, out_dir: &Path, opts: &RunOptions) -> Resu
     let start = Instant::now();
     let mut last_refresh = 0.0;
     metrics.record_com(sim.time(), sim.com());
+    let mut midline = MidlineRecorder::new(sim.dt());
+    midline.maybe_record(&sim);
     let mut result: Result<()> = Ok(());
     while sim.steps() < total_steps {
         if opts
@@ -86,6 +89,7 @@ pub fn run_scene(scene: &LoadedScene, out_dir: &Path, opts: &RunOptions) -> Resu
         let t = sim.time();
         metrics.record_com(t, sim.com());
         metrics.record_joints(t, sim.joints());
+        midline.maybe_record(&sim);
         if sim.steps() % sample_every == 0 {
             series.sample(&sim)?;
             bar.set(t);
@@ -103,6 +107,7 @@ pub fn run_scene(scene: &LoadedScene, out_dir: &Path, opts: &RunOptions) -> Resu
     summary.completed = result.is_ok();
     summary.error = result.as_ref().err().map(|e| e.to_string());
     write_summary(&summary)?;
+    midline.write_plots(out_dir);
     result.map(|_| summary)
 }
 

@@ -1,6 +1,9 @@
-//! What a run writes: `summary.json` (atomically replaced, valid at every instant) and
-//! `timeseries.csv` (whole rows, one write each, so a crash leaves a valid prefix).
+//! What a run writes: `summary.json` (atomically replaced, valid at every instant),
+//! `timeseries.csv` (whole rows, one write each, so a crash leaves a valid prefix) and the
+//! midline top view (`midline.svg`/`.png`, drawn at the end; a plotting error only warns).
 
+pub mod midline;
+pub mod plots;
 pub mod summary;
 pub mod timeseries;
 

@@ -1,0 +1,296 @@
+//! Plots (plotters): the sweep plot (metric and forward speed against the swept parameter) and
+//! the top view of a run's midline over time.
+//!
+//! plotters is built without a font engine (no system fonts needed), so text exists only in
+//! the SVGs (as `<text>` elements the viewer renders); the PNGs carry the same lines and
+//! points without any text. A plot never fails a run: any error (or panic) inside plotters
+//! becomes a warning on stderr.
+
+use crate::output::midline::MidlineRecorder;
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use std::ops::Range;
+use std::path::Path;
+
+const SIZE: (u32, u32) = (900, 700);
+
+/// One series of the sweep plot: the runs that share the values of the swept keys other than
+/// the plotted one.
+#[derive(Clone, Debug, Default)]
+pub struct SweepSeries {
+    /// Legend text (the other keys' values), empty for a single series.
+    pub name: String,
+    /// (x, metric) points, sorted by x.
+    pub metric: Vec<(f64, f64)>,
+    /// (x, forward speed) points, sorted by x.
+    pub speed: Vec<(f64, f64)>,
+}
+
+/// What the sweep plot shows.
+#[derive(Clone, Debug, Default)]
+pub struct SweepPlot {
+    /// The x axis: a swept key, or "run index".
+    pub x_name: String,
+    /// The summary field on the upper panel.
+    pub metric: String,
+    pub series: Vec<SweepSeries>,
+}
+
+/// Writes `sweep.svg` and `sweep.png` into `out_dir` (warns on failure).
+pub fn sweep(plot: &SweepPlot, out_dir: &Path) {
+    let svg = out_dir.join("sweep.svg");
+    guarded(&svg, || {
+        let root = SVGBackend::new(&svg, SIZE).into_drawing_area();
+        draw_sweep(&root, plot, true)?;
+        root.present().map_err(|e| e.to_string())
+    });
+    let png = out_dir.join("sweep.png");
+    guarded(&png, || {
+        let root = BitMapBackend::new(&png, SIZE).into_drawing_area();
+        draw_sweep(&root, plot, false)?;
+        root.present().map_err(|e| e.to_string())
+    });
+}
+
+/// Writes `midline.svg` and `midline.png` into `out_dir` (warns on failure).
+pub fn midline(m: &MidlineRecorder, out_dir: &Path) {
+    if m.times.is_empty() {
+        return;
+    }
+    let svg = out_dir.join("midline.svg");
+    guarded(&svg, || {
+        let root = SVGBackend::new(&svg, SIZE).into_drawing_area();
+        draw_midline(&root, m, true)?;
+        root.present().map_err(|e| e.to_string())
+    });
+    let png = out_dir.join("midline.png");
+    guarded(&png, || {
+        let root = BitMapBackend::new(&png, SIZE).into_drawing_area();
+        draw_midline(&root, m, false)?;
+        root.present().map_err(|e| e.to_string())
+    });
+}
+
+/// Runs a drawing closure, turning an error or a panic into a warning.
+fn guarded(path: &Path, f: impl FnOnce() -> Result<(), String>) {
+    match std::panic::catch_unwind(std::panic::AssertUnwindSafe(f)) {
+        Ok(Ok(())) => {}
+        Ok(Err(e)) => eprintln!("warning: could not draw {}: {e}", path.display()),
+        Err(_) => eprintln!("warning: drawing {} panicked; skipped", path.display()),
+    }
+}
+
+/// Approximate viridis colour map, `t` in [0, 1].
+fn viridis(t: f64) -> RGBColor {
+    const STOPS: [(f64, f64, f64); 5] = [
+        (68.0, 1.0, 84.0),
+        (59.0, 82.0, 139.0),
+        (33.0, 145.0, 140.0),
+        (94.0, 201.0, 98.0),
+        (253.0, 231.0, 37.0),
+    ];
+    let t = if t.is_finite() {
+        t.clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    let s = t * (STOPS.len() - 1) as f64;
+    let i = (s.floor() as usize).min(STOPS.len() - 2);
+    let f = s - i as f64;
+    let (a, b) = (STOPS[i], STOPS[i + 1]);
+    let lerp = |x: f64, y: f64| (x + (y - x) * f).round() as u8;
+    RGBColor(lerp(a.0, b.0), lerp(a.1, b.1), lerp(a.2, b.2))
+}
+
+/// A padded range covering `vals` (a unit range when there are none).
+fn padded(vals: impl Iterator<Item = f64>) -> Range<f64> {
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for v in vals.filter(|v| v.is_finite()) {
+        lo = lo.min(v);
+        hi = hi.max(v);
+    }
+    if lo > hi {
+        return 0.0..1.0;
+    }
+    let span = hi - lo;
+    let pad = if span > 0.0 {
+        0.08 * span
+    } else {
+        (0.1 * lo.abs()).max(1e-3)
+    };
+    (lo - pad)..(hi + pad)
+}
+
+fn draw_sweep<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    plot: &SweepPlot,
+    text: bool,
+) -> Result<(), String> {
+    let err = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
+    root.fill(&WHITE).map_err(err)?;
+    let panels = root.split_evenly((2, 1));
+    let xs = || {
+        plot.series
+            .iter()
+            .flat_map(|s| s.metric.iter().chain(&s.speed).map(|p| p.0))
+    };
+    let x_range = padded(xs());
+    type Pick = fn(&SweepSeries) -> &Vec<(f64, f64)>;
+    let rows: [(&str, Pick); 2] = [
+        (&plot.metric, |s| &s.metric),
+        ("forward_speed_m_s", |s| &s.speed),
+    ];
+    for (panel, (name, pick)) in panels.iter().zip(rows) {
+        let y_range = padded(plot.series.iter().flat_map(|s| pick(s).iter().map(|p| p.1)));
+        let mut b = ChartBuilder::on(panel);
+        b.margin(15);
+        if text {
+            b.caption(format!("{name} vs {}", plot.x_name), ("sans-serif", 18))
+                .x_label_area_size(40)
+                .y_label_area_size(70);
+        }
+        let mut chart = b
+            .build_cartesian_2d(x_range.clone(), y_range)
+            .map_err(err)?;
+        let mut mesh = chart.configure_mesh();
+        if text {
+            mesh.x_desc(plot.x_name.as_str()).y_desc(name);
+        } else {
+            mesh.x_labels(0).y_labels(0);
+        }
+        mesh.draw().map_err(err)?;
+        let n = plot.series.len().max(1);
+        for (k, s) in plot.series.iter().enumerate() {
+            let color = viridis(if n == 1 {
+                0.0
+            } else {
+                k as f64 / (n - 1) as f64 * 0.85
+            });
+            let pts = pick(s).clone();
+            let line = chart
+                .draw_series(LineSeries::new(pts.clone(), color.stroke_width(2)))
+                .map_err(err)?;
+            if text && !s.name.is_empty() {
+                line.label(s.name.clone()).legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
+                });
+            }
+            chart
+                .draw_series(pts.iter().map(|&p| Circle::new(p, 4, color.filled())))
+                .map_err(err)?;
+        }
+        if text && plot.series.iter().any(|s| !s.name.is_empty()) {
+            chart
+                .configure_series_labels()
+                .background_style(WHITE.mix(0.8))
+                .border_style(BLACK)
+                .draw()
+                .map_err(err)?;
+        }
+    }
+    Ok(())
+}
+
+fn draw_midline<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    m: &MidlineRecorder,
+    text: bool,
+) -> Result<(), String> {
+    let err = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
+    root.fill(&WHITE).map_err(err)?;
+    let all = || m.links.iter().flatten().chain(&m.com);
+    let mut xr = padded(all().map(|p| p[0]));
+    let mut yr = padded(all().map(|p| p[1]));
+    // Equal scales on both axes: widen the narrower range to the plot area's aspect ratio.
+    let (label_x, label_y) = if text { (40, 70) } else { (0, 0) };
+    let caption = if text { 40 } else { 0 };
+    let w = (SIZE.0 - 30 - label_y) as f64;
+    let h = (SIZE.1 - 30 - label_x - caption) as f64;
+    let (sx, sy) = (xr.end - xr.start, yr.end - yr.start);
+    if sx / sy > w / h {
+        let c = 0.5 * (yr.start + yr.end);
+        let half = 0.5 * sx * h / w;
+        yr = (c - half)..(c + half);
+    } else {
+        let c = 0.5 * (xr.start + xr.end);
+        let half = 0.5 * sy * w / h;
+        xr = (c - half)..(c + half);
+    }
+    let t_end = m.times.last().copied().unwrap_or(0.0);
+    let mut b = ChartBuilder::on(root);
+    b.margin(15);
+    if text {
+        b.caption(
+            format!(
+                "top view: link COMs every {:.1} s, colour = time (0 purple to {t_end:.2} s \
+                 yellow); black = robot COM",
+                1.0 / MidlineRecorder::RATE_HZ
+            ),
+            ("sans-serif", 16),
+        )
+        .x_label_area_size(label_x)
+        .y_label_area_size(label_y);
+    }
+    let mut chart = b.build_cartesian_2d(xr, yr).map_err(err)?;
+    let mut mesh = chart.configure_mesh();
+    if text {
+        mesh.x_desc("x (m)").y_desc("y (m)");
+    } else {
+        mesh.x_labels(0).y_labels(0);
+    }
+    mesh.draw().map_err(err)?;
+    for (t, line) in m.times.iter().zip(&m.links) {
+        let color = viridis(if t_end > 0.0 { t / t_end } else { 0.0 });
+        let pts: Vec<(f64, f64)> = line.iter().map(|p| (p[0], p[1])).collect();
+        chart
+            .draw_series(LineSeries::new(pts.clone(), color.stroke_width(2)))
+            .map_err(err)?;
+        if let Some(&head) = pts.first() {
+            chart
+                .draw_series(std::iter::once(Circle::new(head, 3, color.filled())))
+                .map_err(err)?;
+        }
+    }
+    let com: Vec<(f64, f64)> = m.com.iter().map(|p| (p[0], p[1])).collect();
+    chart
+        .draw_series(LineSeries::new(com, BLACK.stroke_width(2)))
+        .map_err(err)?;
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn png_and_svg_are_written_without_fonts() {
+        let dir = tempfile::tempdir().unwrap();
+        let mut m = MidlineRecorder::new(0.01);
+        m.times = vec![0.0, 0.1, 0.2];
+        m.links = vec![
+            vec![[0.0, 0.0], [-0.05, 0.01], [-0.1, 0.0]],
+            vec![[0.01, 0.0], [-0.04, -0.01], [-0.09, 0.0]],
+            vec![[0.02, 0.01], [-0.03, 0.0], [-0.08, -0.01]],
+        ];
+        m.com = vec![[-0.05, 0.0], [-0.04, 0.0], [-0.03, 0.0]];
+        midline(&m, dir.path());
+        let plot = SweepPlot {
+            x_name: "controller.frequency_hz".into(),
+            metric: "eta".into(),
+            series: vec![SweepSeries {
+                name: String::new(),
+                metric: vec![(0.5, 0.3), (1.0, 0.4)],
+                speed: vec![(0.5, 0.01), (1.0, 0.02)],
+            }],
+        };
+        sweep(&plot, dir.path());
+        for f in ["midline.svg", "midline.png", "sweep.svg", "sweep.png"] {
+            let len = std::fs::metadata(dir.path().join(f)).map_or(0, |m| m.len());
+            assert!(len > 100, "{f}: {len} bytes");
+        }
+        let png = std::fs::read(dir.path().join("sweep.png")).unwrap();
+        assert_eq!(&png[1..4], b"PNG");
+        let svg = std::fs::read_to_string(dir.path().join("sweep.svg")).unwrap();
+        assert!(svg.contains("<svg") && svg.contains("eta"));
+    }
+}
