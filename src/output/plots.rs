@@ -80,6 +80,11 @@ fn guarded(path: &Path, f: impl FnOnce() -> Result<(), String>) {
     }
 }
 
+/// A text style plotters skips drawing (alpha 0), for the font-less PNGs.
+fn invisible() -> TextStyle<'static> {
+    ("sans-serif", 12).into_font().color(&TRANSPARENT)
+}
+
 /// Approximate viridis colour map, `t` in [0, 1].
 fn viridis(t: f64) -> RGBColor {
     const STOPS: [(f64, f64, f64); 5] = [
@@ -156,7 +161,8 @@ fn draw_sweep<DB: DrawingBackend>(
         if text {
             mesh.x_desc(plot.x_name.as_str()).y_desc(name);
         } else {
-            mesh.x_labels(0).y_labels(0);
+            // Grid lines without text: fully transparent text is never rasterised.
+            mesh.label_style(invisible());
         }
         mesh.draw().map_err(err)?;
         let n = plot.series.len().max(1);
@@ -236,7 +242,8 @@ fn draw_midline<DB: DrawingBackend>(
     if text {
         mesh.x_desc("x (m)").y_desc("y (m)");
     } else {
-        mesh.x_labels(0).y_labels(0);
+        // Grid lines without text: fully transparent text is never rasterised.
+        mesh.label_style(invisible());
     }
     mesh.draw().map_err(err)?;
     for (t, line) in m.times.iter().zip(&m.links) {
