@@ -17,3 +17,4 @@ pub mod run;
 pub mod scene;
 pub mod setup;
 pub mod sim;
+pub mod study;

@@ -44,6 +44,37 @@ enum Command {
     /// Benchmarks (throughput; never pass/fail).
     #[command(subcommand)]
     Bench(BenchCmd),
+    /// Run a parameter sweep (one run per point, a table and a plot), or merge shard tables.
+    Sweep(SweepArgs),
+}
+
+#[derive(clap::Args)]
+#[command(args_conflicts_with_subcommands = true, subcommand_negates_reqs = true)]
+struct SweepArgs {
+    #[command(subcommand)]
+    cmd: Option<SweepCmd>,
+    /// Sweep file (TOML).
+    #[arg(required = true)]
+    sweep: Option<PathBuf>,
+    /// Output directory: run-000/, run-001/, …, sweep.csv, sweep.svg/.png.
+    #[arg(long, required = true)]
+    out: Option<PathBuf>,
+    /// Run only the runs with index % N == I (I/N, e.g. 0/4); writes sweep-shard-I-of-N.csv.
+    #[arg(long, value_name = "I/N")]
+    shard: Option<String>,
+}
+
+#[derive(Subcommand)]
+enum SweepCmd {
+    /// Merge shard tables (directories or CSV files) into OUT/sweep.csv, sorted by run index.
+    Merge {
+        /// Directories holding sweep-shard-*.csv (or sweep.csv), or the CSV files themselves.
+        #[arg(required = true)]
+        inputs: Vec<PathBuf>,
+        /// Output directory for sweep.csv and the plot.
+        #[arg(long)]
+        out: PathBuf,
+    },
 }
 
 #[derive(Subcommand)]
@@ -88,6 +119,7 @@ fn dispatch(cmd: Command) -> sandswim::Result<()> {
             Ok(())
         }
         Command::Bed(a) => cli_dem::run_bed(&a),
+        Command::Sweep(a) => sweep(a),
         Command::Bench(BenchCmd::Dem(a)) => cli_dem::run_bench(&a),
         Command::Bench(BenchCmd::Robot { sim_seconds, dt }) => {
             let r = sandswim::bench::bench_robot(sim_seconds, dt)?;
@@ -101,25 +133,66 @@ fn dispatch(cmd: Command) -> sandswim::Result<()> {
     }
 }
 
+/// A flag set by Ctrl-C; a second Ctrl-C while the first is being handled exits at once.
+fn interrupt_flag() -> Arc<AtomicBool> {
+    let interrupt = Arc::new(AtomicBool::new(false));
+    let flag = interrupt.clone();
+    let _ = ctrlc::set_handler(move || {
+        if flag.swap(true, Ordering::SeqCst) {
+            std::process::exit(130);
+        }
+    });
+    interrupt
+}
+
+fn sweep(a: SweepArgs) -> sandswim::Result<()> {
+    use sandswim::study::sweep::{self, Shard, Sweep, SweepOptions};
+    if let Some(SweepCmd::Merge { inputs, out }) = a.cmd {
+        let m = sweep::merge(&inputs, &out)?;
+        println!(
+            "merged {} runs from {} table(s) into {}",
+            m.runs,
+            m.inputs.len(),
+            m.table.display()
+        );
+        return Ok(());
+    }
+    let (Some(file), Some(out)) = (a.sweep, a.out) else {
+        return Err(sandswim::Error::input(
+            "sweep: give SWEEP.toml and --out DIR",
+        ));
+    };
+    let shard = a.shard.as_deref().map(str::parse::<Shard>).transpose()?;
+    let sw = Sweep::load(&file)?;
+    eprintln!(
+        "sandswim: sweep {} ({} runs{}), outputs in {}",
+        file.display(),
+        sw.runs.len(),
+        shard.map_or(String::new(), |s| format!(
+            ", shard {}/{}",
+            s.index, s.count
+        )),
+        out.display()
+    );
+    let opts = SweepOptions {
+        shard,
+        progress: std::io::stderr().is_terminal(),
+        interrupt: Some(interrupt_flag()),
+    };
+    let o = sweep::run_sweep(&sw, &out, &opts)?;
+    println!("done: {} runs, table {}", o.runs, o.table.display());
+    Ok(())
+}
+
 fn run(scene: Option<PathBuf>, set: Vec<String>, out: Option<PathBuf>) -> sandswim::Result<()> {
     let loaded = match &scene {
         Some(p) => LoadedScene::from_file(p, &set)?,
         None => LoadedScene::builtin_default(&set)?,
     };
     let out_dir = out.unwrap_or_else(|| PathBuf::from("out").join(loaded.name()));
-    let interrupt = Arc::new(AtomicBool::new(false));
-    {
-        let flag = interrupt.clone();
-        // A second Ctrl-C while the first is being handled exits at once.
-        let _ = ctrlc::set_handler(move || {
-            if flag.swap(true, Ordering::SeqCst) {
-                std::process::exit(130);
-            }
-        });
-    }
     let opts = sandswim::run::RunOptions {
         progress: std::io::stderr().is_terminal(),
-        interrupt: Some(interrupt),
+        interrupt: Some(interrupt_flag()),
     };
     eprintln!(
         "sandswim: running {} ({}), outputs in {}",

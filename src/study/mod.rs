@@ -1,0 +1,4 @@
+//! Studies made of many runs: parameter sweeps (`sandswim sweep`), with sharding for job
+//! arrays and a merge of the shards' tables.
+
+pub mod sweep;
