@@ -166,10 +166,12 @@ pub fn build(scene: &LoadedScene) -> Result<Setup> {
                     .amplitude_for(*a)
                     .map_err(|e| Error::input(format!("scene {}: {e}", scene.source)))?,
                 (None, Some(t)) => *t,
-                (None, None) => return Err(Error::input(format!(
+                (None, None) => {
+                    return Err(Error::input(format!(
                     "scene {}: controller: give amplitude_over_wavelength or joint_amplitude_rad",
                     scene.source
-                ))),
+                )))
+                }
             };
             let wave = TravelingWave {
                 frequency_hz: *frequency_hz,
