@@ -10,6 +10,7 @@ pub mod robot;
 pub use error::{Error, Result};
 pub mod bench;
 pub mod control;
+pub mod coupling;
 pub mod metrics;
 pub mod output;
 pub mod progress;

@@ -3,8 +3,10 @@
 use crate::control::wave::shape::Chain;
 use crate::control::wave::TravelingWave;
 use crate::control::Controller;
+use crate::coupling;
 use crate::error::{Error, Result};
 use crate::math::{Pose, Rotation, Vector};
+use crate::medium::dem::{build_bed, Bed, BedSpec, DemMedium, DemWorld};
 use crate::medium::floor::Floor;
 use crate::medium::vacuum::Vacuum;
 use crate::medium::Medium;
@@ -100,14 +102,24 @@ fn unknown_joint(scene: &LoadedScene, field: &str, name: &str, model: &RobotMode
     ))
 }
 
-fn start_pose(model: &RobotModel, scene: &LoadedScene) -> Result<StartPose> {
+fn start_pose(model: &RobotModel, scene: &LoadedScene, bed: Option<&Bed>) -> Result<StartPose> {
     let r = &scene.scene.robot;
     for name in r.joint_angles_rad.keys() {
         if !model.joints.iter().any(|j| &j.name == name) {
             return Err(unknown_joint(scene, "robot.joint_angles_rad", name, model));
         }
     }
-    let p = r.position_m;
+    let mut p = r.position_m;
+    if let (Some(bed), MediumSection::Dem { burial_depth_m, .. }) = (bed, &scene.scene.medium) {
+        p = dem_root_position(bed, p, *burial_depth_m);
+        if p[2] <= 0.0 {
+            return Err(Error::input(format!(
+                "scene {}: medium.burial_depth_m = {burial_depth_m}: puts the robot below the \
+                 floor (bed surface at {:.4} m)",
+                scene.source, bed.meta.surface_height
+            )));
+        }
+    }
     Ok(StartPose {
         root: Pose::from_parts(
             Vector::new(p[0], p[1], p[2]),
@@ -121,9 +133,104 @@ fn start_pose(model: &RobotModel, scene: &LoadedScene) -> Result<StartPose> {
     })
 }
 
-fn medium(scene: &LoadedScene) -> Box<dyn Medium> {
-    match &scene.scene.medium {
+/// Where a DEM scene puts the robot's root: the bed's horizontal centre, or `position_m`'s x, y
+/// when either is non-zero, at the bed surface minus `burial_depth_m` (`position_m`'s z is
+/// ignored).
+pub fn dem_root_position(bed: &Bed, position_m: [f64; 3], burial_depth_m: f64) -> [f64; 3] {
+    let size = bed.spec().container.size;
+    let (x, y) = if position_m[0] != 0.0 || position_m[1] != 0.0 {
+        (position_m[0], position_m[1])
+    } else {
+        (0.5 * size[0], 0.5 * size[1])
+    };
+    [x, y, bed.meta.surface_height - burial_depth_m]
+}
+
+/// The bed of a DEM scene: the saved file `bed`, or `bed_spec` built and cached as
+/// `<spec stem>.bed` next to the spec (reused while `Bed::check_matches` accepts it).
+pub fn load_dem_bed(scene: &LoadedScene) -> Result<Option<Bed>> {
+    let MediumSection::Dem {
+        bed,
+        bed_spec,
+        threads,
+        ..
+    } = &scene.scene.medium
+    else {
+        return Ok(None);
+    };
+    if let Some(b) = bed {
+        return Bed::load(&scene.resolve(b)).map(Some);
+    }
+    let Some(spec_path) = bed_spec else {
+        return Err(Error::input(format!(
+            "scene {}: medium: give bed or bed_spec",
+            scene.source
+        )));
+    };
+    let spec_path = scene.resolve(spec_path);
+    let spec = BedSpec::load(&spec_path)?;
+    let cache = spec_path.with_extension("bed");
+    if cache.exists() {
+        let b = Bed::load(&cache)?;
+        if b.check_matches(&spec, &cache.display().to_string()).is_ok() {
+            return Ok(Some(b));
+        }
+        eprintln!(
+            "bed cache {} does not match {}; rebuilding",
+            cache.display(),
+            spec_path.display()
+        );
+    }
+    eprintln!(
+        "building bed {} ({} particles) …",
+        spec_path.display(),
+        spec.count()
+    );
+    let b = build_bed(&spec, *threads, |_| {})?;
+    b.save(&cache)?;
+    Ok(Some(b))
+}
+
+/// The DEM medium for a robot already placed: the bed's particles minus those overlapping any
+/// link shape, with µ_bp, gravity and dt from the scene.
+pub fn dem_medium(scene: &LoadedScene, bed: &Bed, robot: &RobotBody) -> Result<DemMedium> {
+    let MediumSection::Dem {
+        mu_body_particle,
+        threads,
+        ..
+    } = &scene.scene.medium
+    else {
+        return Err(Error::input("not a DEM scene"));
+    };
+    let s = &scene.scene;
+    let mut cfg = bed.spec().dem_config(*threads);
+    cfg.contact.mu_bp = *mu_body_particle;
+    cfg.gravity = -s.gravity_m_s2[2];
+    cfg.dt = Some(s.time.dt_s);
+    let mut links = Vec::new();
+    robot.read_link_states(&mut links);
+    let world = DemWorld::new(cfg.clone(), &bed.states)?;
+    let remove = coupling::overlapping_particles(&world, &links, robot.link_shapes());
+    drop(world);
+    let mut keep = Vec::with_capacity(bed.states.len() - remove.len());
+    let mut r = remove.iter().peekable();
+    for (id, st) in bed.states.iter().enumerate() {
+        if r.peek().is_some_and(|&&x| x as usize == id) {
+            r.next();
+        } else {
+            keep.push(*st);
+        }
+    }
+    DemMedium::new(DemWorld::new(cfg, &keep)?, s.time.dt_s)
+}
+
+fn medium(scene: &LoadedScene, bed: Option<&Bed>, robot: &RobotBody) -> Result<Box<dyn Medium>> {
+    Ok(match &scene.scene.medium {
         MediumSection::Vacuum {} => Box::new(Vacuum),
+        MediumSection::Dem { .. } => {
+            let bed = bed.ok_or_else(|| Error::input("DEM scene without a bed"))?;
+            Box::new(dem_medium(scene, bed, robot)?)
+        }
         MediumSection::Floor {
             height_m,
             mu,
@@ -134,17 +241,18 @@ fn medium(scene: &LoadedScene) -> Box<dyn Medium> {
             *height_m,
             MediumSection::floor_law(*mu, *k, *gn, *slip_regularisation_m_s),
         )),
-    }
+    })
 }
 
 /// Builds the simulation a scene describes.
 pub fn build(scene: &LoadedScene) -> Result<Setup> {
     let model = load_robot(scene)?;
+    let bed = load_dem_bed(scene)?;
     let s = &scene.scene;
     let g = s.gravity_m_s2;
     let mut robot = RobotBody::build(
         &model,
-        &start_pose(&model, scene)?,
+        &start_pose(&model, scene, bed.as_ref())?,
         s.time.dt_s,
         Vector::new(g[0], g[1], g[2]),
     )?;
@@ -166,10 +274,12 @@ pub fn build(scene: &LoadedScene) -> Result<Setup> {
                     .amplitude_for(*a)
                     .map_err(|e| Error::input(format!("scene {}: {e}", scene.source)))?,
                 (None, Some(t)) => *t,
-                (None, None) => return Err(Error::input(format!(
+                (None, None) => {
+                    return Err(Error::input(format!(
                     "scene {}: controller: give amplitude_over_wavelength or joint_amplitude_rad",
                     scene.source
-                ))),
+                )))
+                }
             };
             let wave = TravelingWave {
                 frequency_hz: *frequency_hz,
@@ -187,7 +297,9 @@ pub fn build(scene: &LoadedScene) -> Result<Setup> {
             (Box::new(wave), Some(gait), Some(theta0))
         }
     };
-    let sim = Simulation::new(model, robot, servos, controller, medium(scene))?;
+    let medium = medium(scene, bed.as_ref(), &robot)?;
+    drop(bed);
+    let sim = Simulation::new(model, robot, servos, controller, medium)?;
     Ok(Setup {
         sim,
         gait,

@@ -60,7 +60,7 @@ impl HertzCoulomb {
     pub fn force(&self, delta: f64, n: Vector, v_rel: Vector) -> Vector {
         let sqrt_d = delta.sqrt();
         let vn_approach = -v_rel.dot(n);
-        let fn_mag = (self.k * delta * sqrt_d - self.gn * vn_approach * sqrt_d).max(0.0);
+        let fn_mag = (self.k * delta * sqrt_d + self.gn * vn_approach * sqrt_d).max(0.0);
         let vt = v_rel - n * v_rel.dot(n);
         let slip = vt.length();
         let ft = if slip > 0.0 {

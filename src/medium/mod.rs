@@ -82,6 +82,12 @@ pub trait Medium: Send {
         Ok(())
     }
 
+    /// Linear momentum of the medium's own moving matter (kg·m/s; DEM: the particles at their
+    /// current, half-step velocities). Zero for media without state.
+    fn momentum(&self) -> Vector {
+        Vector::ZERO
+    }
+
     /// Number of simulated particles (0 for continuum media).
     fn particle_count(&self) -> usize {
         0

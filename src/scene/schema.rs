@@ -146,6 +146,35 @@ pub enum MediumSection {
         #[serde(default = "default_v_reg")]
         slip_regularisation_m_s: f64,
     },
+    /// A DEM bed of spheres coupled to the robot (`coupling`, `medium::dem::DemMedium`).
+    Dem {
+        /// A saved bed file, relative to the scene (give this or `bed_spec`).
+        #[serde(default)]
+        bed: Option<String>,
+        /// A bed spec (TOML), relative to the scene: built once and cached next to it as
+        /// `<spec stem>.bed`, reused while it matches the spec.
+        #[serde(default)]
+        bed_spec: Option<String>,
+        /// Body–particle friction µ_bp (paper: 0.27); replaces the bed's `contact.mu_bp`.
+        #[serde(default = "paper_mu_bp")]
+        mu_body_particle: f64,
+        /// DEM worker threads.
+        #[serde(default = "one_thread")]
+        threads: usize,
+        /// Depth of the robot's root frame (its mid-plane) below the bed surface (m).
+        #[serde(default = "default_burial")]
+        burial_depth_m: f64,
+    },
+}
+
+fn paper_mu_bp() -> f64 {
+    0.27
+}
+fn one_thread() -> usize {
+    1
+}
+fn default_burial() -> f64 {
+    0.05
 }
 
 fn paper_k() -> f64 {
@@ -164,6 +193,7 @@ impl MediumSection {
         match self {
             MediumSection::Vacuum {} => "vacuum",
             MediumSection::Floor { .. } => "floor",
+            MediumSection::Dem { .. } => "dem",
         }
     }
 

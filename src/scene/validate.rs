@@ -122,6 +122,37 @@ pub fn validate(scene: &Scene, source: &str) -> Result<()> {
             c.non_negative("medium.gn", *gn)?;
             c.positive("medium.slip_regularisation_m_s", *slip_regularisation_m_s)?;
         }
+        MediumSection::Dem {
+            bed,
+            bed_spec,
+            mu_body_particle,
+            threads,
+            burial_depth_m,
+        } => {
+            match (bed, bed_spec) {
+                (Some(b), None) if !b.is_empty() => {}
+                (None, Some(b)) if !b.is_empty() => {}
+                _ => {
+                    return Err(Error::input(format!(
+                        "scene {source}: medium: give exactly one of bed (a saved .bed file) \
+                         or bed_spec (a bed spec TOML, built and cached)"
+                    )))
+                }
+            }
+            c.non_negative("medium.mu_body_particle", *mu_body_particle)?;
+            if *threads == 0 || *threads > 1024 {
+                return Err(c.fail("medium.threads", threads, "must be 1 … 1024"));
+            }
+            c.finite("medium.burial_depth_m", &[*burial_depth_m])?;
+            let g = scene.gravity_m_s2;
+            if g[0] != 0.0 || g[1] != 0.0 || g[2] > 0.0 {
+                return Err(c.fail(
+                    "gravity_m_s2",
+                    format!("{g:?}"),
+                    "with medium.kind = \"dem\" gravity must point along −z (or be zero)",
+                ));
+            }
+        }
     }
     Ok(())
 }

@@ -17,6 +17,7 @@ pub mod forces;
 pub mod grid;
 pub mod integrate;
 pub mod lammps;
+pub mod medium;
 pub mod particles;
 pub mod vtk;
 pub mod watchdog;
@@ -24,12 +25,12 @@ pub mod watchdog;
 pub use bed::{build_bed, Bed, BedSpec};
 pub use contact::{hertz_coulomb_force, ContactParams, PairParams};
 pub use container::Container;
+pub use medium::DemMedium;
 pub use particles::{ParticleState, Particles, SizeDistribution};
 pub use watchdog::{DtInfo, WatchdogParams};
 
 use crate::error::{Error, Result};
 use crate::math::{Vector, STANDARD_GRAVITY};
-use crate::medium::{LinkShapes, LinkState, Medium, Wrench};
 use forces::{ForceCtx, OverlapMax};
 use grid::{Grid, NeighbourList};
 
@@ -480,37 +481,5 @@ fn ctx_of(cfg: &DemConfig) -> ForceCtx<'_> {
         pp: cfg.contact.particle_particle(),
         pw: cfg.contact.particle_wall(),
         damping: cfg.damping,
-    }
-}
-
-/// The DEM medium. Until the robot coupling lands, the wrenches on links are zero.
-pub struct DemMedium {
-    pub world: DemWorld,
-}
-
-impl Medium for DemMedium {
-    fn kind(&self) -> &'static str {
-        "dem"
-    }
-    fn link_wrenches(
-        &mut self,
-        _time: f64,
-        _links: &[LinkState],
-        _shapes: &[LinkShapes],
-        _out: &mut [Wrench],
-    ) -> Result<()> {
-        Ok(())
-    }
-    /// Advances by `dt` in whole DEM steps of at most the world's dt.
-    fn advance(&mut self, dt: f64) -> Result<()> {
-        let base = self.world.dt;
-        let n = (dt / base - 1e-9).ceil().max(1.0) as usize;
-        self.world.dt = dt / n as f64;
-        let r = self.world.run(n);
-        self.world.dt = base;
-        r
-    }
-    fn particle_count(&self) -> usize {
-        self.world.len()
     }
 }

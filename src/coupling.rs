@@ -1,0 +1,242 @@
+//! Robot–particle contacts: every link shape against every DEM sphere near it, through parry.
+//!
+//! For each link and each of its shapes, the shape's world AABB selects candidate spheres
+//! ([`DemWorld::for_each_in_aabb`]); `parry3d_f64::query::contact` between the shape and the
+//! sphere gives the overlap δ = −dist, the normal `normal1` (out of the body, towards the
+//! sphere) and the body's surface point `point1`. Compound shapes (the URDF loader's
+//! cylinders) go through parry's composite query, which returns the deepest part's contact, so
+//! a sphere touching two parts at a seam gets one contact, not two.
+//!
+//! The law is exactly the DEM's **wall** law (`dem::container::wall_contact`): the body acts on
+//! the sphere like a moving wall with friction µ_bp ([`ContactParams::body_particle`]), through
+//! [`hertz_coulomb_force`] (the same clamp, regularised Coulomb and LAMMPS slope cap as the
+//! particle–particle and particle–wall contacts). The contact point is on the body surface
+//! (`point1`, lever arm r − δ for the sphere, as for a wall), and the relative velocity is the
+//! sphere's material point minus the link's material point there (ω×r on both sides).
+//!
+//! The force on the sphere goes to [`DemWorld::add_force_at`]; the reaction −f at the same
+//! point goes into the link's [`Wrench`] (torque about the link COM). Equal, opposite and
+//! collinear, so the coupling conserves linear and angular momentum exactly.
+//!
+//! Deterministic: links, shapes in their order; candidates of each shape sorted by particle id.
+
+use crate::math::{Pose, Vector};
+use crate::medium::dem::{hertz_coulomb_force, DemWorld, PairParams, ParticleView};
+use crate::medium::{LinkShapes, LinkState, Wrench};
+use parry3d_f64::query;
+use parry3d_f64::shape::{Ball, Shape};
+
+/// Totals of one coupling pass (diagnostics).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct CouplingStats {
+    /// Sphere–shape contacts with δ > 0.
+    pub contacts: usize,
+    /// Largest δ / r seen.
+    pub max_overlap_ratio: f64,
+    /// Sum of the forces on the particles (= −sum of the link forces).
+    pub force_on_particles: Vector,
+}
+
+/// One body–sphere contact.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BodyContact {
+    /// Overlap (m), > 0.
+    pub delta: f64,
+    /// Unit normal from the body towards the sphere.
+    pub normal: Vector,
+    /// Contact point on the body surface (world).
+    pub point: Vector,
+}
+
+/// The contact between `shape` at `shape_pose` and a sphere, if they overlap.
+pub fn body_sphere_contact(
+    shape_pose: &Pose,
+    shape: &dyn Shape,
+    centre: Vector,
+    radius: f64,
+) -> Option<BodyContact> {
+    let ball_pose = Pose::translation(centre.x, centre.y, centre.z);
+    let c = query::contact(shape_pose, shape, &ball_pose, &Ball::new(radius), 0.0).ok()??;
+    if c.dist >= 0.0 {
+        return None;
+    }
+    Some(BodyContact {
+        delta: -c.dist,
+        normal: c.normal1,
+        point: c.point1,
+    })
+}
+
+/// Force on the sphere `p` from a link at contact `c` (law: see the module doc).
+pub fn contact_force(
+    c: &BodyContact,
+    p: &ParticleView,
+    link: &LinkState,
+    law: &PairParams,
+) -> Vector {
+    let v_particle = p.vel + p.omega.cross(c.point - p.pos);
+    let v_rel = v_particle - link.point_velocity(c.point);
+    let (f_n, f_t) = hertz_coulomb_force(c.delta, c.normal, v_rel, law);
+    f_n + f_t
+}
+
+/// Reusable buffers for [`couple`].
+#[derive(Default)]
+pub struct Coupler {
+    candidates: Vec<ParticleView>,
+}
+
+impl Coupler {
+    /// Applies all body–particle contacts: forces onto the particles of `world` (after its
+    /// `compute_forces`), reactions added to `out` (one wrench per link).
+    pub fn couple(
+        &mut self,
+        world: &mut DemWorld,
+        links: &[LinkState],
+        shapes: &[LinkShapes],
+        law: &PairParams,
+        out: &mut [Wrench],
+    ) -> CouplingStats {
+        let mut stats = CouplingStats::default();
+        for ((link, ls), wrench) in links.iter().zip(shapes).zip(out.iter_mut()) {
+            for (local, shape) in &ls.shapes {
+                let pose = link.pose * *local;
+                let aabb = shape.compute_aabb(&pose);
+                self.candidates.clear();
+                let cands = &mut self.candidates;
+                world.for_each_in_aabb(aabb.mins, aabb.maxs, |p| cands.push(p));
+                self.candidates.sort_unstable_by_key(|p| p.id);
+                for p in &self.candidates {
+                    let Some(c) = body_sphere_contact(&pose, shape.as_ref(), p.pos, p.radius)
+                    else {
+                        continue;
+                    };
+                    let f = contact_force(&c, p, link, law);
+                    world.add_force_at(p.id, f, c.point);
+                    wrench.add_force_at(-f, c.point, link.com);
+                    stats.contacts += 1;
+                    stats.max_overlap_ratio = stats.max_overlap_ratio.max(c.delta / p.radius);
+                    stats.force_on_particles += f;
+                }
+            }
+        }
+        stats
+    }
+}
+
+/// Ids of the particles of `world` that overlap any link shape (sorted, no duplicates).
+pub fn overlapping_particles(
+    world: &DemWorld,
+    links: &[LinkState],
+    shapes: &[LinkShapes],
+) -> Vec<u32> {
+    let mut ids = Vec::new();
+    for (link, ls) in links.iter().zip(shapes) {
+        for (local, shape) in &ls.shapes {
+            let pose = link.pose * *local;
+            let aabb = shape.compute_aabb(&pose);
+            world.for_each_in_aabb(aabb.mins, aabb.maxs, |p| {
+                if body_sphere_contact(&pose, shape.as_ref(), p.pos, p.radius).is_some() {
+                    ids.push(p.id);
+                }
+            });
+        }
+    }
+    ids.sort_unstable();
+    ids.dedup();
+    ids
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::math::Rotation;
+    use crate::medium::dem::container::wall_contact;
+    use crate::medium::dem::ContactParams;
+    use parry3d_f64::shape::SharedShape;
+
+    /// A sphere of radius r whose centre is `gap` above the top face (z = 0.01) of each shape
+    /// kind the URDF loader makes, placed and rotated arbitrarily: overlap r − gap, normal +z
+    /// in the shape's frame, contact point on the face.
+    #[test]
+    fn every_loader_shape_gives_the_face_contact() {
+        let r = 0.003;
+        let cyl = SharedShape::compound(vec![(
+            Pose::rotation(Vector::Z * std::f64::consts::FRAC_PI_2),
+            SharedShape::cylinder(0.02, 0.01),
+        )]);
+        let hull = SharedShape::convex_hull(&[
+            Vector::new(-0.02, -0.02, -0.01),
+            Vector::new(0.02, -0.02, -0.01),
+            Vector::new(-0.02, 0.02, -0.01),
+            Vector::new(0.02, 0.02, -0.01),
+            Vector::new(-0.02, -0.02, 0.01),
+            Vector::new(0.02, -0.02, 0.01),
+            Vector::new(-0.02, 0.02, 0.01),
+            Vector::new(0.02, 0.02, 0.01),
+        ])
+        .unwrap();
+        let shapes = [
+            ("box", SharedShape::cuboid(0.02, 0.02, 0.01)),
+            ("cylinder", cyl),
+            ("sphere", SharedShape::ball(0.01)),
+            ("capsule", SharedShape::capsule_z(0.0, 0.01)),
+            ("convex mesh", hull),
+        ];
+        let pose = Pose::from_parts(
+            Vector::new(0.3, -0.1, 0.2),
+            Rotation::from_axis_angle(Vector::new(1.0, 2.0, 3.0).normalize(), 0.7),
+        );
+        for (name, s) in &shapes {
+            let gap = 0.001;
+            let centre = pose * Vector::new(0.0, 0.0, 0.01 + gap);
+            let c = body_sphere_contact(&pose, s.as_ref(), centre, r).expect(name);
+            let n = pose.rotation * Vector::Z;
+            assert!((c.delta - (r - gap)).abs() < 1e-9, "{name}: δ {}", c.delta);
+            assert!((c.normal - n).length() < 1e-6, "{name}: n {:?}", c.normal);
+            assert!(
+                (c.point - pose * Vector::new(0.0, 0.0, 0.01)).length() < 1e-6,
+                "{name}"
+            );
+            assert!(
+                body_sphere_contact(&pose, s.as_ref(), pose * Vector::new(0.0, 0.0, 0.02), r)
+                    .is_none()
+            );
+        }
+    }
+
+    /// A resting body is a wall: the force equals the DEM wall law with µ_bp, for a spinning,
+    /// sliding sphere.
+    #[test]
+    fn static_body_force_is_the_dem_wall_law() {
+        let law = ContactParams::default().body_particle();
+        let shape = SharedShape::cuboid(0.1, 0.1, 0.01);
+        let pose = Pose::IDENTITY;
+        let (r, delta) = (0.003, 2e-4);
+        let p = ParticleView {
+            id: 0,
+            pos: Vector::new(0.01, 0.0, 0.01 + r - delta),
+            vel: Vector::new(0.02, -0.01, -0.03),
+            omega: Vector::new(3.0, 1.0, -2.0),
+            radius: r,
+            mass: 1e-4,
+        };
+        let link = LinkState {
+            pose,
+            com: Vector::ZERO,
+            linvel: Vector::ZERO,
+            angvel: Vector::ZERO,
+        };
+        let c = body_sphere_contact(&pose, shape.as_ref(), p.pos, r).unwrap();
+        let f = contact_force(&c, &p, &link, &law);
+        let (fw, _) = wall_contact(delta, Vector::Z, r, p.vel, p.omega, &law);
+        assert!((f - fw).length() < 1e-9 * fw.length(), "{f:?} vs {fw:?}");
+        // a body moving with the sphere's contact point feels no friction
+        let moving = LinkState {
+            linvel: p.vel + p.omega.cross(c.point - p.pos),
+            ..link
+        };
+        let f2 = contact_force(&c, &p, &moving, &law);
+        assert!(f2.x.abs() < 1e-12 && f2.y.abs() < 1e-12, "{f2:?}");
+    }
+}

@@ -1,0 +1,101 @@
+//! The DEM medium: a [`DemWorld`] coupled to the robot through [`crate::coupling`].
+//!
+//! Velocity-Verlet sequencing across the robot's step (the simulation calls `link_wrenches`
+//! at t_n, steps the robot, then `advance`):
+//! * construction: the world's forces at x_0 are computed (`DemWorld::new` does it);
+//! * `link_wrenches(t_n)`: the particles are at x_n with their contact/wall forces at x_n;
+//!   the coupling adds the body–particle forces (and returns the reactions on the links), then
+//!   — except on the very first call — `finish_step` gives the second half kick of the step
+//!   that ended at t_n with the complete force F_n;
+//! * `advance(dt)`: `begin_step` (half kick with F_n, drift to x_{n+1}) and `compute_forces`.
+//!
+//! So each body–particle force acts on the particles for exactly one dt (two half kicks) and
+//! on the link for the same dt: the linear momentum of robot + particles is conserved. The
+//! world's own step counter lags the simulation by one half step. The DEM dt is the scene dt.
+
+use super::{DemWorld, PairParams};
+use crate::coupling::{Coupler, CouplingStats};
+use crate::error::{Error, Result};
+use crate::math::Vector;
+use crate::medium::{LinkShapes, LinkState, Medium, Wrench};
+
+/// The DEM medium.
+pub struct DemMedium {
+    world: DemWorld,
+    law: PairParams,
+    coupler: Coupler,
+    first: bool,
+    last: CouplingStats,
+}
+
+impl DemMedium {
+    /// A medium around `world`, stepping with `dt` (the scene's step; replaces the world's).
+    /// The body–particle law is the world's `contact.body_particle()`.
+    pub fn new(mut world: DemWorld, dt: f64) -> Result<DemMedium> {
+        world.set_dt(dt)?;
+        let law = world.config().contact.body_particle();
+        Ok(DemMedium {
+            world,
+            law,
+            coupler: Coupler::default(),
+            first: true,
+            last: CouplingStats::default(),
+        })
+    }
+
+    pub fn world(&self) -> &DemWorld {
+        &self.world
+    }
+
+    /// Statistics of the last coupling pass.
+    pub fn last_coupling(&self) -> CouplingStats {
+        self.last
+    }
+}
+
+impl Medium for DemMedium {
+    fn kind(&self) -> &'static str {
+        "dem"
+    }
+
+    fn link_wrenches(
+        &mut self,
+        _time: f64,
+        links: &[LinkState],
+        shapes: &[LinkShapes],
+        out: &mut [Wrench],
+    ) -> Result<()> {
+        self.last = self
+            .coupler
+            .couple(&mut self.world, links, shapes, &self.law, out);
+        if self.first {
+            self.first = false;
+            Ok(())
+        } else {
+            self.world.finish_step()
+        }
+    }
+
+    fn advance(&mut self, dt: f64) -> Result<()> {
+        let own = self.world.dt();
+        if (dt - own).abs() > 1e-12 * own {
+            return Err(Error::run(format!(
+                "DEM medium steps with dt = {own:e} s but was advanced by {dt:e} s; \
+                 the DEM step must equal the scene's time.dt_s"
+            )));
+        }
+        self.world.begin_step()?;
+        self.world.compute_forces()
+    }
+
+    /// Total linear momentum of the particles at the world's current velocities (after
+    /// `advance`: the half-step velocities, which carry every impulse applied so far).
+    fn momentum(&self) -> Vector {
+        let p = self.world.particles();
+        (0..p.len()).fold(Vector::ZERO, |acc, i| acc + p.mass(i) * p.vel[i])
+    }
+
+    fn particle_count(&self) -> usize {
+        self.world.len()
+    }
+}

@@ -1,0 +1,46 @@
+//! Scene checks of `[medium] kind = "dem"`: each bad value is rejected with the field's name.
+
+use sandswim::scene::LoadedScene;
+
+fn scene(medium: &str) -> String {
+    format!(
+        r#"
+[robot]
+urdf = "builtin:sandfish7"
+[controller]
+kind = "wave"
+frequency_hz = 1.0
+joint_amplitude_rad = 0.5
+[medium]
+kind = "dem"
+{medium}
+[time]
+duration_s = 1.0
+dt_s = 1e-5
+"#
+    )
+}
+
+fn error(medium: &str) -> String {
+    match LoadedScene::from_str(&scene(medium), "t", None, &[]) {
+        Ok(_) => panic!("accepted: {medium}"),
+        Err(e) => e.to_string(),
+    }
+}
+
+#[test]
+fn dem_fields_are_validated_by_name() {
+    assert!(error("").contains("bed_spec"));
+    assert!(error("bed = \"a.bed\"\nbed_spec = \"s.toml\"").contains("exactly one"));
+    assert!(error("bed = \"a.bed\"\nmu_body_particle = -0.1").contains("medium.mu_body_particle"));
+    assert!(error("bed = \"a.bed\"\nthreads = 0").contains("medium.threads"));
+    assert!(error("bed = \"a.bed\"\nburial_depth_m = nan").contains("medium.burial_depth_m"));
+    let ok = LoadedScene::from_str(&scene("bed = \"a.bed\""), "t", None, &[]).unwrap();
+    assert_eq!(ok.scene.medium.kind(), "dem");
+    // a missing bed file is an error of setup, naming the file
+    let e = sandswim::setup::build(&ok)
+        .err()
+        .expect("missing bed")
+        .to_string();
+    assert!(e.contains("a.bed"), "{e}");
+}
