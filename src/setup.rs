@@ -186,7 +186,19 @@ pub fn load_dem_bed(scene: &LoadedScene) -> Result<Option<Bed>> {
         spec_path.display(),
         spec.count()
     );
-    let b = build_bed(&spec, *threads, |_| {})?;
+    let mut last = std::time::Instant::now();
+    let b = build_bed(&spec, *threads, |p| {
+        if last.elapsed().as_secs_f64() > 10.0 {
+            last = std::time::Instant::now();
+            eprintln!(
+                "  bed: t = {:.3} s, KE/(m·g·d) = {:.1e} (settled below {:.0e}{})",
+                p.time,
+                p.ke_ratio,
+                p.ke_threshold,
+                if p.relaxing { ", relaxing" } else { "" }
+            );
+        }
+    })?;
     b.save(&cache)?;
     Ok(Some(b))
 }
