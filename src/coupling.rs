@@ -240,3 +240,36 @@ mod tests {
         assert!(f2.x.abs() < 1e-12 && f2.y.abs() < 1e-12, "{f2:?}");
     }
 }
+
+#[cfg(test)]
+mod world_tests {
+    use crate::math::Vector;
+    use crate::medium::dem::{Container, DemConfig, DemWorld, ParticleState};
+
+    /// `DemWorld::add_force_at` gives the torque (contact point − centre) × f, also when the
+    /// contact point is given in another periodic image (a link across the boundary).
+    #[test]
+    fn add_force_at_torque_uses_the_nearest_image_lever() {
+        let mut cfg = DemConfig::new(Container {
+            size: [0.1, 0.1, 0.1],
+            periodic: [true, true],
+        });
+        cfg.gravity = 0.0;
+        cfg.dt = Some(1e-5);
+        let st = ParticleState {
+            pos: Vector::new(0.099, 0.05, 0.05),
+            vel: Vector::ZERO,
+            omega: Vector::ZERO,
+            radius: 0.003,
+            density: 1000.0,
+        };
+        let mut w = DemWorld::new(cfg, &[st]).unwrap();
+        let f = Vector::new(0.0, 1.0, 0.0);
+        // contact point 2 mm to +x of the centre, written in the image one period to the left
+        let at = Vector::new(0.101 - 0.1, 0.05, 0.05);
+        w.add_force_at(0, f, at);
+        let t = w.particles().torque[0];
+        let expected = Vector::new(0.002, 0.0, 0.0).cross(f);
+        assert!((t - expected).length() < 1e-12, "{t:?} vs {expected:?}");
+    }
+}

@@ -10,7 +10,7 @@
 //!
 //! Tolerance: rounding of a sum of ~700 particle momenta (each ≤ 1.2e-4 kg × 0.1 m/s) and of
 //! the robot's (~0.2 kg × 0.1 m/s) over 3000 steps: ≲ 1e-16 × 0.02 × 3000 ≈ 1e-14 kg·m/s per
-//! component; the bound 1e-12 kg·m/s is ≥ 100× that (measured: 5.5e-16 with 488 particles), and ≥ 1e4 × smaller than the momentum the
+//! component; the bound 1e-12 kg·m/s is ≥ 100× that (measured: 7.1e-16 with 488 particles), and ≥ 1e4 × smaller than the momentum the
 //! coupling moves between robot and particles (asserted > 1e-6 kg·m/s), so a missing factor,
 //! sign or half kick would fail it by orders of magnitude.
 

@@ -13,8 +13,8 @@
 //! change a viscous drag would change 10× and an inertial one 100×, so "roughly independent" is
 //! a ratio within 2×; depth: drag at 3.5 cm > 1.1 × drag at 2 cm (lithostatic ∝ depth would
 //! give 1.75; the rod's own height and the surface heave reduce it in so thin a bed).
-//! Measured (1 thread, deterministic): 0.153 N at 0.01 m/s and 0.222 N at 0.1 m/s (3.5 cm),
-//! 0.185 N at 2 cm; the estimate ρ_bulk·g·z·area = 620·9.81·0.035·3.6e-4 = 0.077 N times a
+//! Measured (1 thread, deterministic): 0.160 N at 0.01 m/s and 0.229 N at 0.1 m/s (3.5 cm),
+//! 0.168 N at 2 cm; the estimate ρ_bulk·g·z·area = 620·9.81·0.035·3.6e-4 = 0.077 N times a
 //! passive-pressure factor of 2–3 is 0.15–0.23 N.
 
 use parry3d_f64::shape::SharedShape;

@@ -261,9 +261,11 @@ impl DemWorld {
     /// Adds force `f` acting at world point `at` (e.g. a body contact point) to particle `id`.
     pub fn add_force_at(&mut self, id: u32, f: Vector, at: Vector) {
         let s = self.p.slot_of[id as usize] as usize;
-        let r = self.nearest_image(at, self.p.pos[s]);
+        // lever from the centre to the image of `at` nearest the particle
+        let pos = self.p.pos[s];
+        let r = self.nearest_image(at, pos);
         self.p.force[s] += f;
-        self.p.torque[s] += (at - r).cross(f);
+        self.p.torque[s] += (r - pos).cross(f);
     }
 
     /// Second half kick, then the watchdog.
