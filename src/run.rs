@@ -4,6 +4,7 @@
 
 use crate::error::{Error, Result};
 use crate::metrics::Metrics;
+use crate::output::frames::FrameWriter;
 use crate::output::midline::MidlineRecorder;
 use crate::output::summary::Summary;
 use crate::output::timeseries::TimeSeries;
@@ -72,6 +73,13 @@ pub fn run_scene(scene: &LoadedScene, out_dir: &Path, opts: &RunOptions) -> Resu
     metrics.record_com(sim.time(), sim.com());
     let mut midline = MidlineRecorder::new(sim.dt());
     midline.maybe_record(&sim);
+    let mut frames = if s.output.frames_hz > 0.0 {
+        let mut f = FrameWriter::new(out_dir, s.output.frames_hz, sim.dt())?;
+        f.maybe_write(&sim)?;
+        Some(f)
+    } else {
+        None
+    };
     let mut result: Result<()> = Ok(());
     while sim.steps() < total_steps {
         if opts
@@ -90,6 +98,9 @@ pub fn run_scene(scene: &LoadedScene, out_dir: &Path, opts: &RunOptions) -> Resu
         metrics.record_com(t, sim.com());
         metrics.record_joints(t, sim.joints());
         midline.maybe_record(&sim);
+        if let Some(f) = frames.as_mut() {
+            f.maybe_write(&sim)?;
+        }
         if sim.steps() % sample_every == 0 {
             series.sample(&sim)?;
             bar.set(t);

@@ -152,34 +152,69 @@ pub fn load_dem_bed(scene: &LoadedScene) -> Result<Option<Bed>> {
     let MediumSection::Dem {
         bed,
         bed_spec,
+        bed_replicate,
         threads,
         ..
     } = &scene.scene.medium
     else {
         return Ok(None);
     };
-    if let Some(b) = bed {
-        return Bed::load(&scene.resolve(b)).map(Some);
-    }
-    let Some(spec_path) = bed_spec else {
-        return Err(Error::input(format!(
-            "scene {}: medium: give bed or bed_spec",
-            scene.source
-        )));
+    let bed_path = bed.as_ref().map(|b| scene.resolve(b));
+    let loaded = match (bed_spec, &bed_path) {
+        (None, Some(path)) => read_bed_file(path)?,
+        (Some(spec_path), _) => {
+            let spec_path = scene.resolve(spec_path);
+            let spec = BedSpec::load(&spec_path)?;
+            build_or_reuse(&spec, &spec_path, bed_path.as_deref(), *threads)?
+        }
+        (None, None) => {
+            return Err(Error::input(format!(
+                "scene {}: medium: give bed or bed_spec",
+                scene.source
+            )))
+        }
     };
-    let spec_path = scene.resolve(spec_path);
-    let spec = BedSpec::load(&spec_path)?;
-    let cache = spec_path.with_extension("bed");
+    let [rx, ry] = *bed_replicate;
+    if (rx, ry) == (1, 1) {
+        Ok(Some(loaded))
+    } else {
+        loaded.replicate(rx, ry).map(Some)
+    }
+}
+
+/// A `.bed` file, or a LAMMPS `write_data` file (periodic in x and y) by its extension.
+fn read_bed_file(path: &Path) -> Result<Bed> {
+    let name = path.to_string_lossy();
+    if name.ends_with(".data") || name.ends_with(".data.gz") {
+        crate::medium::dem::lammps::read_lammps_bed(path, [true, true])
+    } else {
+        Bed::load(path)
+    }
+}
+
+/// The bed of `spec`: reused from `keep_at` (refused if it does not match) or from the cache
+/// next to the spec (rebuilt if stale), else poured and settled and saved there.
+fn build_or_reuse(
+    spec: &BedSpec,
+    spec_path: &Path,
+    keep_at: Option<&Path>,
+    threads: usize,
+) -> Result<Bed> {
+    let cache = keep_at
+        .map(Path::to_path_buf)
+        .unwrap_or_else(|| spec_path.with_extension("bed"));
     if cache.exists() {
         let b = Bed::load(&cache)?;
-        if b.check_matches(&spec, &cache.display().to_string()).is_ok() {
-            return Ok(Some(b));
+        match (b.check_matches(spec, &cache.display().to_string()), keep_at) {
+            (Ok(()), _) => return Ok(b),
+            // A bed the user named must match: say what differs rather than overwrite it.
+            (Err(e), Some(_)) => return Err(e),
+            (Err(_), None) => eprintln!(
+                "bed cache {} does not match {}; rebuilding",
+                cache.display(),
+                spec_path.display()
+            ),
         }
-        eprintln!(
-            "bed cache {} does not match {}; rebuilding",
-            cache.display(),
-            spec_path.display()
-        );
     }
     eprintln!(
         "building bed {} ({} particles) …",
@@ -187,7 +222,7 @@ pub fn load_dem_bed(scene: &LoadedScene) -> Result<Option<Bed>> {
         spec.count()
     );
     let mut last = std::time::Instant::now();
-    let b = build_bed(&spec, *threads, |p| {
+    let b = build_bed(spec, threads, |p| {
         if last.elapsed().as_secs_f64() > 10.0 {
             last = std::time::Instant::now();
             eprintln!(
@@ -200,7 +235,7 @@ pub fn load_dem_bed(scene: &LoadedScene) -> Result<Option<Bed>> {
         }
     })?;
     b.save(&cache)?;
-    Ok(Some(b))
+    Ok(b)
 }
 
 /// The DEM medium for a robot already placed: the bed's particles minus those overlapping any

@@ -124,6 +124,11 @@ impl Simulation {
         &self.links
     }
 
+    /// Collision shapes of every link, posed in the link body frames of `links()`.
+    pub fn link_shapes(&self) -> &[crate::medium::LinkShapes] {
+        self.robot.link_shapes()
+    }
+
     /// The wrenches the medium applied in the last step.
     pub fn medium_wrenches(&self) -> &[Wrench] {
         &self.wrenches

@@ -92,4 +92,9 @@ pub trait Medium: Send {
     fn particle_count(&self) -> usize {
         0
     }
+
+    /// The medium's particles as one VTK PolyData document, for frames (None: nothing to show).
+    fn particle_frame(&self) -> Option<String> {
+        None
+    }
 }

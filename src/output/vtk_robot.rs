@@ -27,7 +27,10 @@ fn tessellate(
         s.to_trimesh(SUBDIVISIONS)
     } else if let Some(s) = shape.as_convex_polyhedron() {
         let (v, i) = s.to_trimesh();
-        (v.into_iter().map(|p| Vector::new(p.x, p.y, p.z)).collect(), i)
+        (
+            v.into_iter().map(|p| Vector::new(p.x, p.y, p.z)).collect(),
+            i,
+        )
     } else if let Some(c) = shape.as_compound() {
         for (part_pose, part) in c.shapes() {
             tessellate(part.as_ref(), &(*pose * *part_pose), link, pts, tris);
@@ -38,7 +41,10 @@ fn tessellate(
     };
     let base = pts.len() as u32;
     pts.extend(v.into_iter().map(|p| pose.transform_point(p)));
-    tris.extend(idx.into_iter().map(|t| ([t[0] + base, t[1] + base, t[2] + base], link)));
+    tris.extend(
+        idx.into_iter()
+            .map(|t| ([t[0] + base, t[1] + base, t[2] + base], link)),
+    );
 }
 
 /// One .vtp document of every link's shapes, with a `link` cell array.

@@ -148,13 +148,18 @@ pub enum MediumSection {
     },
     /// A DEM bed of spheres coupled to the robot (`coupling`, `medium::dem::DemMedium`).
     Dem {
-        /// A saved bed file, relative to the scene (give this or `bed_spec`).
+        /// A bed file, relative to the scene: a saved `.bed`, or a LAMMPS `write_data` file
+        /// (`.data`, `.data.gz`; read as periodic in x and y). With `bed_spec` too, it is where
+        /// the built bed is kept, and a bed there that does not match the spec is refused.
         #[serde(default)]
         bed: Option<String>,
-        /// A bed spec (TOML), relative to the scene: built once and cached next to it as
-        /// `<spec stem>.bed`, reused while it matches the spec.
+        /// A bed spec (TOML), relative to the scene: built once and cached (at `bed`, else next
+        /// to the spec as `<spec stem>.bed`), reused while it matches the spec.
         #[serde(default)]
         bed_spec: Option<String>,
+        /// Copies of the bed in x and y (periodic sides only), e.g. [5, 2].
+        #[serde(default = "one_by_one")]
+        bed_replicate: [usize; 2],
         /// Body–particle friction µ_bp (paper: 0.27); replaces the bed's `contact.mu_bp`.
         #[serde(default = "paper_mu_bp")]
         mu_body_particle: f64,
@@ -167,6 +172,9 @@ pub enum MediumSection {
     },
 }
 
+fn one_by_one() -> [usize; 2] {
+    [1, 1]
+}
 fn paper_mu_bp() -> f64 {
     0.27
 }
@@ -225,6 +233,9 @@ pub struct OutputSection {
     /// Time-series sampling rate (Hz).
     #[serde(default = "default_sample_hz")]
     pub sample_hz: f64,
+    /// VTK frames (robot shapes and particles) per simulated second for ParaView; 0 = none.
+    #[serde(default)]
+    pub frames_hz: f64,
 }
 
 fn default_sample_hz() -> f64 {
@@ -235,6 +246,7 @@ impl Default for OutputSection {
     fn default() -> Self {
         OutputSection {
             sample_hz: default_sample_hz(),
+            frames_hz: 0.0,
         }
     }
 }

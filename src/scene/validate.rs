@@ -80,6 +80,7 @@ pub fn validate(scene: &Scene, source: &str) -> Result<()> {
         c.servo(&format!("servo.joints.{name}."), s)?;
     }
     c.positive("output.sample_hz", scene.output.sample_hz)?;
+    c.non_negative("output.frames_hz", scene.output.frames_hz)?;
     match &scene.controller {
         ControllerSection::Wave {
             frequency_hz,
@@ -125,19 +126,24 @@ pub fn validate(scene: &Scene, source: &str) -> Result<()> {
         MediumSection::Dem {
             bed,
             bed_spec,
+            bed_replicate,
             mu_body_particle,
             threads,
             burial_depth_m,
         } => {
-            match (bed, bed_spec) {
-                (Some(b), None) if !b.is_empty() => {}
-                (None, Some(b)) if !b.is_empty() => {}
-                _ => {
-                    return Err(Error::input(format!(
-                        "scene {source}: medium: give exactly one of bed (a saved .bed file) \
-                         or bed_spec (a bed spec TOML, built and cached)"
-                    )))
-                }
+            let given = |b: &Option<String>| b.as_ref().is_some_and(|b| !b.is_empty());
+            if !given(bed) && !given(bed_spec) {
+                return Err(Error::input(format!(
+                    "scene {source}: medium: give bed (a .bed or LAMMPS .data file), bed_spec \
+                     (a bed spec TOML, built and cached), or both (the spec's bed kept at bed)"
+                )));
+            }
+            if bed_replicate.iter().any(|&r| r == 0 || r > 64) {
+                return Err(c.fail(
+                    "medium.bed_replicate",
+                    format!("{bed_replicate:?}"),
+                    "copies in x and y must be 1 … 64",
+                ));
             }
             c.non_negative("medium.mu_body_particle", *mu_body_particle)?;
             if *threads == 0 || *threads > 1024 {

@@ -98,4 +98,8 @@ impl Medium for DemMedium {
     fn particle_count(&self) -> usize {
         self.world.len()
     }
+
+    fn particle_frame(&self) -> Option<String> {
+        Some(super::vtk::frame(&self.world))
+    }
 }
