@@ -162,6 +162,11 @@ pub fn load_dem_bed(scene: &LoadedScene) -> Result<Option<Bed>> {
     let bed_path = bed.as_ref().map(|b| scene.resolve(b));
     let loaded = match (bed_spec, &bed_path) {
         (None, Some(path)) => read_bed_file(path)?,
+        (Some(spec_ref), _) if spec_ref.starts_with("builtin:") => {
+            // Built-in beds are small: built on every run, never cached (no place to keep it).
+            let spec = BedSpec::from_toml(builtin::bed_spec(&spec_ref[8..])?, spec_ref)?;
+            pour(&spec, spec_ref, *threads)?
+        }
         (Some(spec_path), _) => {
             let spec_path = scene.resolve(spec_path);
             let spec = BedSpec::load(&spec_path)?;
@@ -216,13 +221,16 @@ fn build_or_reuse(
             ),
         }
     }
-    eprintln!(
-        "building bed {} ({} particles) …",
-        spec_path.display(),
-        spec.count()
-    );
+    let b = pour(spec, &spec_path.display().to_string(), threads)?;
+    b.save(&cache)?;
+    Ok(b)
+}
+
+/// Pours and settles the bed of `spec`, reporting progress every 10 s of wall time.
+fn pour(spec: &BedSpec, name: &str, threads: usize) -> Result<Bed> {
+    eprintln!("building bed {name} ({} particles) …", spec.count());
     let mut last = std::time::Instant::now();
-    let b = build_bed(spec, threads, |p| {
+    build_bed(spec, threads, |p| {
         if last.elapsed().as_secs_f64() > 10.0 {
             last = std::time::Instant::now();
             eprintln!(
@@ -233,9 +241,7 @@ fn build_or_reuse(
                 if p.relaxing { ", relaxing" } else { "" }
             );
         }
-    })?;
-    b.save(&cache)?;
-    Ok(b)
+    })
 }
 
 /// The DEM medium for a robot already placed: the bed's particles minus those overlapping any
