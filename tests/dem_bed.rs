@@ -38,6 +38,11 @@ fn small_bed() -> &'static Bed {
 fn settled_bed_walls_carry_the_total_weight() {
     let bed = small_bed();
     let mut w = bed.world(2, None).unwrap();
+    let n = w.len() as f64;
+    let m = bed.spec().particles.density * std::f64::consts::PI / 6.0 * 0.006f64.powi(3);
+    let ke_unit = n * m * 9.81 * 0.006;
+    // the criterion the builder stopped on, evaluated on the saved state
+    let ke_ratio = w.kinetic_energy() / ke_unit;
     let weight: f64 =
         (0..w.len()).map(|i| w.particle(i as u32).mass).sum::<f64>() * w.config().gravity;
     let steps = (0.1 / w.dt()).round() as usize;
@@ -56,9 +61,10 @@ fn settled_bed_walls_carry_the_total_weight() {
         lo / weight,
         hi / weight
     );
-    let n = w.len() as f64;
-    let m = bed.spec().particles.density * std::f64::consts::PI / 6.0 * 0.006f64.powi(3);
-    let ke_ratio = w.kinetic_energy() / n / (m * 9.81 * 0.006);
+    eprintln!(
+        "KE/(m g d) after 0.1 s more: {:.2e}",
+        w.kinetic_energy() / ke_unit
+    );
     eprintln!(
         "bed: {} particles, φ = {:.3}, surface {:.4} m, KE/(m g d) = {ke_ratio:.2e}, walls Fz / weight = {:.5}",
         bed.states.len(),

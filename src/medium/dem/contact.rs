@@ -130,12 +130,14 @@ pub fn normal_force(delta: f64, delta_dot: f64, p: &PairParams) -> f64 {
 }
 
 /// Normal force magnitude and the friction coefficient `c` such that `Fs = −c·vt`, for
-/// overlap `delta` > 0, overlap rate `delta_dot` and slip speed `vt_len`.
+/// overlap `delta` > 0, overlap rate `delta_dot` and squared slip speed `vt2`:
+/// `c = min(µFn / max(|vt|, v_reg), γt)` (see the module doc). The particle force loop
+/// evaluates the same expression lane-wise (forces.rs).
 #[inline(always)]
-pub fn normal_and_friction(delta: f64, delta_dot: f64, vt_len: f64, p: &PairParams) -> (f64, f64) {
+pub fn normal_and_friction(delta: f64, delta_dot: f64, vt2: f64, p: &PairParams) -> (f64, f64) {
     let s = delta.sqrt();
     let fn_mag = (s * (p.k * delta + p.gn * delta_dot)).max(0.0);
-    let coulomb = p.mu * fn_mag / vt_len.max(p.v_reg);
+    let coulomb = p.mu * fn_mag / vt2.sqrt().max(p.v_reg);
     let c = if p.x_gt > 0.0 {
         coulomb.min(p.x_gt * p.gn * s)
     } else {
@@ -163,7 +165,7 @@ pub fn hertz_coulomb_force(
     }
     let vn = v_rel.dot(n); // separation speed
     let vt = v_rel - vn * n;
-    let (fn_mag, c) = normal_and_friction(delta, -vn, vt.length(), p);
+    let (fn_mag, c) = normal_and_friction(delta, -vn, vt.length_squared(), p);
     (fn_mag * n, -c * vt)
 }
 

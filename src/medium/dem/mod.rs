@@ -97,6 +97,7 @@ pub struct DemWorld {
     ke_ref: f64,
     ke_floor: f64,
     last_overlap: OverlapMax,
+    r_min: f64,
 }
 
 impl DemWorld {
@@ -126,6 +127,7 @@ impl DemWorld {
         let n = p.len() as f64;
         let m_mean = (0..p.len()).map(|i| p.mass(i)).sum::<f64>() / n;
         let d_mean = 2.0 * p.radius.iter().sum::<f64>() / n;
+        let p_r_min = p.radius.iter().cloned().fold(f64::INFINITY, f64::min);
         let pool = if cfg.threads > 1 && p.len() > 2048 {
             Some(
                 rayon::ThreadPoolBuilder::new()
@@ -159,6 +161,7 @@ impl DemWorld {
             rebuilds: 0,
             ke_ref: 0.0,
             last_overlap: OverlapMax::default(),
+            r_min: p_r_min,
         };
         w.rebuild()?;
         w.ke_ref = w.p.kinetic_energy();
@@ -167,7 +170,7 @@ impl DemWorld {
     }
 
     fn ctx(&self) -> ForceCtx<'_> {
-        ctx_of(&self.cfg)
+        ctx_of(&self.cfg, self.r_min)
     }
 
     /// Wraps, sorts by cell and rebuilds the Verlet lists.
@@ -231,7 +234,7 @@ impl DemWorld {
 
     /// Contact and wall forces at the drifted positions (overwrites external forces).
     pub fn compute_forces(&mut self) -> Result<()> {
-        let ctx = ctx_of(&self.cfg);
+        let ctx = ctx_of(&self.cfg, self.r_min);
         let worst = forces::compute(&mut self.p, &self.nl, &ctx, self.pool.as_ref());
         self.last_overlap = worst;
         if worst.ratio.is_nan() || worst.ratio > self.cfg.watchdog.max_overlap {
@@ -467,16 +470,21 @@ impl DemWorld {
         (Particles::bytes_per_particle() + std::mem::size_of::<Vector>()) as f64
             + (self.nl.bytes() + 4 * self.cell_start.len()) as f64 / n
     }
+    /// The current Verlet lists (slot indices).
+    pub fn neighbour_list(&self) -> &NeighbourList {
+        &self.nl
+    }
     /// Mean Verlet-list length per particle.
     pub fn mean_neighbours(&self) -> f64 {
         self.nl.entries.len() as f64 / self.p.len() as f64
     }
 }
 
-fn ctx_of(cfg: &DemConfig) -> ForceCtx<'_> {
+fn ctx_of(cfg: &DemConfig, r_min: f64) -> ForceCtx<'_> {
     ForceCtx {
+        inv_r_min: 1.0 / r_min,
         container: &cfg.container,
-        shifts: cfg.container.shifts(),
+        shifts: forces::shift_table(&cfg.container),
         pp: cfg.contact.particle_particle(),
         pw: cfg.contact.particle_wall(),
         damping: cfg.damping,
