@@ -163,3 +163,10 @@ fn lammps_bed_is_read_with_its_packing_and_surface() {
     assert_eq!(big.states.len(), 6 * 10108);
     assert!((big.spec().container.size[1] - 3.0 * 0.1197).abs() < 1e-12);
 }
+
+#[test]
+fn example_spec_parses_and_equals_the_test_spec() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/bed_plastic6mm_small.toml");
+    let ex = BedSpec::load(&path).unwrap();
+    assert_eq!(ex, BedSpec::from_toml(SPEC, "test spec").unwrap());
+}

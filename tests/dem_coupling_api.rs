@@ -15,7 +15,10 @@ fn aabb_query_matches_brute_force_including_periodic_images() {
     // one box inside, one straddling the x = 0 / x = lx seam and the y seam
     for (lo, hi) in [
         (Vector::new(0.04, 0.05, 0.05), Vector::new(0.07, 0.08, 0.09)),
-        (Vector::new(-0.02, -0.01, 0.02), Vector::new(0.015, 0.02, 0.06)),
+        (
+            Vector::new(-0.02, -0.01, 0.02),
+            Vector::new(0.015, 0.02, 0.06),
+        ),
     ] {
         let mut got: Vec<(u32, Vector)> = Vec::new();
         w.for_each_in_aabb(lo, hi, |p| got.push((p.id, p.pos)));

@@ -48,10 +48,13 @@ impl Grid {
             zlo = zlo.min(p.z);
             zhi = zhi.max(p.z);
         }
-        // cap the cell count so one particle launched far away cannot allocate a huge grid
-        let nz = (((zhi - zlo) / min_cell).floor() as usize + 1).min(1 << 20);
+        // Cap the layer count at O(N) cells so one particle flung far up cannot allocate a
+        // huge grid. Particles above the last layer are clamped into it (see `coord`), which
+        // stays correct: anything close to a clamped particle is clamped into the same layer.
+        let cap = 4 * pos.len() / (n[0] * n[1]).max(1) + 4;
+        let nz = (((zhi - zlo) / min_cell).floor() as usize + 1).min(cap);
         n[2] = nz;
-        cell[2] = ((zhi - zlo) / nz as f64).max(min_cell);
+        cell[2] = min_cell;
         Ok(Grid { n, cell, z0: zlo })
     }
 
