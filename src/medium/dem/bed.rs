@@ -8,10 +8,7 @@
 //! 1e-5 corresponds to a mean speed of ≈ 1.5 mm/s for any material (KE/(m g d) = v²/(2 g d)),
 //! well below the flows a robot drives (cm/s and up).
 //!
-//! File format (little-endian): magic `SSWDEMBD`, u32 format version, u32 zero, u64 header
-//! length, header (JSON: version, spec, packing fraction, surface height, source), u64 particle
-//! count, 11 f64 per particle (pos, vel, ω, radius, density) in id order, u64 FNV-1a checksum
-//! of all preceding bytes. Every length is checked against the file size before allocating.
+//! The bed file format is in [`super::bedfile`].
 
 use super::contact::ContactParams;
 use super::container::Container;
@@ -24,8 +21,6 @@ use std::f64::consts::PI;
 use std::path::Path;
 
 pub const FORMAT_VERSION: u32 = 1;
-const MAGIC: &[u8; 8] = b"SSWDEMBD";
-const MAX_HEADER: u64 = 1 << 24;
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -353,144 +348,6 @@ impl Bed {
             format!("{} replicated {rx}x{ry}", self.meta.source),
         ))
     }
-
-    pub fn to_bytes(&self) -> Vec<u8> {
-        let header = serde_json::to_vec(&self.meta).unwrap_or_default();
-        let mut b = Vec::with_capacity(40 + header.len() + 88 * self.states.len());
-        b.extend_from_slice(MAGIC);
-        b.extend_from_slice(&FORMAT_VERSION.to_le_bytes());
-        b.extend_from_slice(&0u32.to_le_bytes());
-        b.extend_from_slice(&(header.len() as u64).to_le_bytes());
-        b.extend_from_slice(&header);
-        b.extend_from_slice(&(self.states.len() as u64).to_le_bytes());
-        for s in &self.states {
-            for v in [s.pos, s.vel, s.omega] {
-                for x in v.to_array() {
-                    b.extend_from_slice(&x.to_le_bytes());
-                }
-            }
-            b.extend_from_slice(&s.radius.to_le_bytes());
-            b.extend_from_slice(&s.density.to_le_bytes());
-        }
-        let sum = fnv1a(&b);
-        b.extend_from_slice(&sum.to_le_bytes());
-        b
-    }
-
-    pub fn from_bytes(b: &[u8], what: &str) -> Result<Bed> {
-        let bad = |m: String| Error::input(format!("{what}: not a valid sandswim bed file: {m}"));
-        let mut r = Reader { b, at: 0 };
-        let magic = r
-            .take(8)
-            .ok_or_else(|| bad("shorter than its magic".into()))?;
-        if magic != MAGIC {
-            return Err(bad("wrong magic (expected SSWDEMBD)".into()));
-        }
-        let ver = r
-            .u32()
-            .ok_or_else(|| bad("truncated in the version".into()))?;
-        if ver != FORMAT_VERSION {
-            return Err(bad(format!(
-                "format version {ver}, this sandswim reads {FORMAT_VERSION}"
-            )));
-        }
-        r.u32().ok_or_else(|| bad("truncated".into()))?;
-        let hl = r
-            .u64()
-            .ok_or_else(|| bad("truncated in the header length".into()))?;
-        if hl > MAX_HEADER || hl as usize > r.left() {
-            return Err(bad(format!(
-                "header length {hl} exceeds the file (truncated?)"
-            )));
-        }
-        let header = r
-            .take(hl as usize)
-            .ok_or_else(|| bad("truncated header".into()))?;
-        let meta: BedMeta =
-            serde_json::from_slice(header).map_err(|e| bad(format!("header: {e}")))?;
-        let n = r
-            .u64()
-            .ok_or_else(|| bad("truncated before the particle count".into()))?;
-        let need = n.checked_mul(88).and_then(|x| x.checked_add(8));
-        if need != Some(r.left() as u64) {
-            return Err(bad(format!(
-                "{n} particles need {} more bytes, the file has {} (truncated or corrupt)",
-                need.map_or("too many".into(), |x| x.to_string()),
-                r.left()
-            )));
-        }
-        let body_end = b.len() - 8;
-        let stored = u64::from_le_bytes(b[body_end..].try_into().unwrap_or([0; 8]));
-        if fnv1a(&b[..body_end]) != stored {
-            return Err(bad("checksum mismatch (corrupt)".into()));
-        }
-        let mut states = Vec::with_capacity(n as usize);
-        for _ in 0..n {
-            let mut f = [0.0f64; 11];
-            for x in f.iter_mut() {
-                *x = r
-                    .f64()
-                    .ok_or_else(|| bad("truncated particle data".into()))?;
-            }
-            states.push(ParticleState {
-                pos: Vector::new(f[0], f[1], f[2]),
-                vel: Vector::new(f[3], f[4], f[5]),
-                omega: Vector::new(f[6], f[7], f[8]),
-                radius: f[9],
-                density: f[10],
-            });
-        }
-        if meta.count != n {
-            return Err(bad(format!(
-                "header says {} particles, data has {n}",
-                meta.count
-            )));
-        }
-        meta.spec.validate(what)?;
-        Ok(Bed { meta, states })
-    }
-
-    pub fn save(&self, path: &Path) -> Result<()> {
-        std::fs::write(path, self.to_bytes()).map_err(|e| Error::io(path, e))
-    }
-
-    pub fn load(path: &Path) -> Result<Bed> {
-        let b = std::fs::read(path).map_err(|e| Error::io(path, e))?;
-        Bed::from_bytes(&b, &path.display().to_string())
-    }
-}
-
-struct Reader<'a> {
-    b: &'a [u8],
-    at: usize,
-}
-
-impl<'a> Reader<'a> {
-    fn left(&self) -> usize {
-        self.b.len() - self.at
-    }
-    fn take(&mut self, n: usize) -> Option<&'a [u8]> {
-        let s = self.b.get(self.at..self.at.checked_add(n)?)?;
-        self.at += n;
-        Some(s)
-    }
-    fn u32(&mut self) -> Option<u32> {
-        Some(u32::from_le_bytes(self.take(4)?.try_into().ok()?))
-    }
-    fn u64(&mut self) -> Option<u64> {
-        Some(u64::from_le_bytes(self.take(8)?.try_into().ok()?))
-    }
-    fn f64(&mut self) -> Option<f64> {
-        Some(f64::from_le_bytes(self.take(8)?.try_into().ok()?))
-    }
-}
-
-fn fnv1a(b: &[u8]) -> u64 {
-    let mut h = 0xcbf2_9ce4_8422_2325u64;
-    for &x in b {
-        h = (h ^ x as u64).wrapping_mul(0x0000_0100_0000_01b3);
-    }
-    h
 }
 
 fn diff(path: &str, a: &serde_json::Value, b: &serde_json::Value, out: &mut Vec<String>) {

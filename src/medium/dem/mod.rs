@@ -10,6 +10,7 @@
 //! [`DemWorld::finish_step`] (second half kick + watchdog). [`DemWorld::step`] does all three.
 
 pub mod bed;
+pub mod bedfile;
 pub mod bench;
 pub mod contact;
 pub mod container;
