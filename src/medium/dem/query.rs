@@ -1,0 +1,89 @@
+//! What the robot coupling reads: particles near a link (AABB query through the grid of the
+//! last neighbour rebuild, with periodic images) and single-particle views.
+
+use super::DemWorld;
+use crate::math::Vector;
+
+/// A particle as the coupling sees it. `pos` is the periodic image nearest the query.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ParticleView {
+    pub id: u32,
+    pub pos: Vector,
+    pub vel: Vector,
+    pub omega: Vector,
+    pub radius: f64,
+    pub mass: f64,
+}
+
+impl DemWorld {
+    /// The periodic image of `x` nearest to `near`.
+    pub(crate) fn nearest_image(&self, x: Vector, near: Vector) -> Vector {
+        let c = &self.cfg.container;
+        let mut r = x;
+        for a in 0..2 {
+            if c.periodic[a] {
+                let l = c.size[a];
+                r[a] -= l * ((r[a] - near[a]) / l).round();
+            }
+        }
+        r
+    }
+
+    /// Calls `f` for every particle whose sphere may touch the box `[lo, hi]` (spheres whose
+    /// centre lies within `lo − r … hi + r`), with the periodic image nearest the box.
+    /// Uses the grid of the last rebuild; particles moved less than skin/2 since.
+    pub fn for_each_in_aabb(&self, lo: Vector, hi: Vector, mut f: impl FnMut(ParticleView)) {
+        let rmax = 0.5 * self.grid_min_cell_diameter();
+        let margin = rmax + 0.5 * self.skin;
+        let c = &self.cfg.container;
+        let g = &self.grid;
+        let mut range = [(0i64, 0i64); 3];
+        for a in 0..3 {
+            let z0 = if a == 2 { g.z0 } else { 0.0 };
+            let l0 = ((lo[a] - margin - z0) / g.cell[a]).floor() as i64;
+            let h0 = ((hi[a] + margin - z0) / g.cell[a]).floor() as i64;
+            let n = g.n[a] as i64;
+            range[a] = if a < 2 && c.periodic[a] {
+                if h0 - l0 + 1 >= n {
+                    (0, n - 1)
+                } else {
+                    (l0, h0)
+                }
+            } else {
+                (l0.max(0), h0.min(n - 1))
+            };
+        }
+        let centre = 0.5 * (lo + hi);
+        for z in range[2].0..=range[2].1 {
+            for y in range[1].0..=range[1].1 {
+                for x in range[0].0..=range[0].1 {
+                    let (xu, yu) = (x.rem_euclid(g.n[0] as i64), y.rem_euclid(g.n[1] as i64));
+                    let cell = xu as usize + g.n[0] * (yu as usize + g.n[1] * z as usize);
+                    for s in self.cell_start[cell]..self.cell_start[cell + 1] {
+                        let s = s as usize;
+                        let pos = self.nearest_image(self.p.pos[s], centre);
+                        let r = self.p.radius[s];
+                        let inside = (0..3).all(|a| pos[a] >= lo[a] - r && pos[a] <= hi[a] + r);
+                        if inside {
+                            f(ParticleView {
+                                id: self.p.id[s],
+                                pos,
+                                vel: self.p.vel[s],
+                                omega: self.p.omega[s],
+                                radius: r,
+                                mass: self.p.mass(s),
+                            });
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    fn grid_min_cell_diameter(&self) -> f64 {
+        self.grid.cell[0]
+            .min(self.grid.cell[1])
+            .min(self.grid.cell[2])
+            - self.skin
+    }
+}
