@@ -10,6 +10,7 @@
 //! [`DemWorld::finish_step`] (second half kick + watchdog). [`DemWorld::step`] does all three.
 
 pub mod bed;
+pub mod bedfile;
 pub mod bench;
 pub mod contact;
 pub mod container;
@@ -19,6 +20,7 @@ pub mod integrate;
 pub mod lammps;
 pub mod medium;
 pub mod particles;
+pub mod query;
 pub mod vtk;
 pub mod watchdog;
 
@@ -27,6 +29,7 @@ pub use contact::{hertz_coulomb_force, ContactParams, PairParams};
 pub use container::Container;
 pub use medium::DemMedium;
 pub use particles::{ParticleState, Particles, SizeDistribution};
+pub use query::ParticleView;
 pub use watchdog::{DtInfo, WatchdogParams};
 
 use crate::error::{Error, Result};
@@ -67,17 +70,6 @@ impl DemConfig {
     }
 }
 
-/// A particle as the coupling sees it. `pos` is the periodic image nearest the query.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct ParticleView {
-    pub id: u32,
-    pub pos: Vector,
-    pub vel: Vector,
-    pub omega: Vector,
-    pub radius: f64,
-    pub mass: f64,
-}
-
 /// The DEM particle world.
 pub struct DemWorld {
     cfg: DemConfig,
@@ -98,6 +90,7 @@ pub struct DemWorld {
     ke_ref: f64,
     ke_floor: f64,
     last_overlap: OverlapMax,
+    r_min: f64,
 }
 
 impl DemWorld {
@@ -127,6 +120,7 @@ impl DemWorld {
         let n = p.len() as f64;
         let m_mean = (0..p.len()).map(|i| p.mass(i)).sum::<f64>() / n;
         let d_mean = 2.0 * p.radius.iter().sum::<f64>() / n;
+        let p_r_min = p.radius.iter().cloned().fold(f64::INFINITY, f64::min);
         let pool = if cfg.threads > 1 && p.len() > 2048 {
             Some(
                 rayon::ThreadPoolBuilder::new()
@@ -160,6 +154,7 @@ impl DemWorld {
             rebuilds: 0,
             ke_ref: 0.0,
             last_overlap: OverlapMax::default(),
+            r_min: p_r_min,
         };
         w.rebuild()?;
         w.ke_ref = w.p.kinetic_energy();
@@ -168,7 +163,7 @@ impl DemWorld {
     }
 
     fn ctx(&self) -> ForceCtx<'_> {
-        ctx_of(&self.cfg)
+        ctx_of(&self.cfg, self.r_min)
     }
 
     /// Wraps, sorts by cell and rebuilds the Verlet lists.
@@ -232,7 +227,7 @@ impl DemWorld {
 
     /// Contact and wall forces at the drifted positions (overwrites external forces).
     pub fn compute_forces(&mut self) -> Result<()> {
-        let ctx = ctx_of(&self.cfg);
+        let ctx = ctx_of(&self.cfg, self.r_min);
         let worst = forces::compute(&mut self.p, &self.nl, &ctx, self.pool.as_ref());
         self.last_overlap = worst;
         if worst.ratio.is_nan() || worst.ratio > self.cfg.watchdog.max_overlap {
@@ -320,77 +315,6 @@ impl DemWorld {
         Ok(())
     }
 
-    /// The periodic image of `x` nearest to `near`.
-    fn nearest_image(&self, x: Vector, near: Vector) -> Vector {
-        let c = &self.cfg.container;
-        let mut r = x;
-        for a in 0..2 {
-            if c.periodic[a] {
-                let l = c.size[a];
-                r[a] -= l * ((r[a] - near[a]) / l).round();
-            }
-        }
-        r
-    }
-
-    /// Calls `f` for every particle whose sphere may touch the box `[lo, hi]` (spheres whose
-    /// centre lies within `lo − r … hi + r`), with the periodic image nearest the box.
-    /// Uses the grid of the last rebuild; particles moved less than skin/2 since.
-    pub fn for_each_in_aabb(&self, lo: Vector, hi: Vector, mut f: impl FnMut(ParticleView)) {
-        let rmax = 0.5 * self.grid_min_cell_diameter();
-        let margin = rmax + 0.5 * self.skin;
-        let c = &self.cfg.container;
-        let g = &self.grid;
-        let mut range = [(0i64, 0i64); 3];
-        for a in 0..3 {
-            let z0 = if a == 2 { g.z0 } else { 0.0 };
-            let l0 = ((lo[a] - margin - z0) / g.cell[a]).floor() as i64;
-            let h0 = ((hi[a] + margin - z0) / g.cell[a]).floor() as i64;
-            let n = g.n[a] as i64;
-            range[a] = if a < 2 && c.periodic[a] {
-                if h0 - l0 + 1 >= n {
-                    (0, n - 1)
-                } else {
-                    (l0, h0)
-                }
-            } else {
-                (l0.max(0), h0.min(n - 1))
-            };
-        }
-        let centre = 0.5 * (lo + hi);
-        for z in range[2].0..=range[2].1 {
-            for y in range[1].0..=range[1].1 {
-                for x in range[0].0..=range[0].1 {
-                    let (xu, yu) = (x.rem_euclid(g.n[0] as i64), y.rem_euclid(g.n[1] as i64));
-                    let cell = xu as usize + g.n[0] * (yu as usize + g.n[1] * z as usize);
-                    for s in self.cell_start[cell]..self.cell_start[cell + 1] {
-                        let s = s as usize;
-                        let pos = self.nearest_image(self.p.pos[s], centre);
-                        let r = self.p.radius[s];
-                        let inside = (0..3).all(|a| pos[a] >= lo[a] - r && pos[a] <= hi[a] + r);
-                        if inside {
-                            f(ParticleView {
-                                id: self.p.id[s],
-                                pos,
-                                vel: self.p.vel[s],
-                                omega: self.p.omega[s],
-                                radius: r,
-                                mass: self.p.mass(s),
-                            });
-                        }
-                    }
-                }
-            }
-        }
-    }
-
-    fn grid_min_cell_diameter(&self) -> f64 {
-        self.grid.cell[0]
-            .min(self.grid.cell[1])
-            .min(self.grid.cell[2])
-            - self.skin
-    }
-
     /// Total force each wall exerts on the particles: floor, x−, x+, y−, y+.
     pub fn wall_reactions(&self) -> [Vector; 5] {
         forces::wall_reactions(&self.p, &self.ctx())
@@ -470,16 +394,21 @@ impl DemWorld {
         (Particles::bytes_per_particle() + std::mem::size_of::<Vector>()) as f64
             + (self.nl.bytes() + 4 * self.cell_start.len()) as f64 / n
     }
+    /// The current Verlet lists (slot indices).
+    pub fn neighbour_list(&self) -> &NeighbourList {
+        &self.nl
+    }
     /// Mean Verlet-list length per particle.
     pub fn mean_neighbours(&self) -> f64 {
         self.nl.entries.len() as f64 / self.p.len() as f64
     }
 }
 
-fn ctx_of(cfg: &DemConfig) -> ForceCtx<'_> {
+fn ctx_of(cfg: &DemConfig, r_min: f64) -> ForceCtx<'_> {
     ForceCtx {
+        inv_r_min: 1.0 / r_min,
         container: &cfg.container,
-        shifts: cfg.container.shifts(),
+        shifts: forces::shift_table(&cfg.container),
         pp: cfg.contact.particle_particle(),
         pw: cfg.contact.particle_wall(),
         damping: cfg.damping,
