@@ -37,6 +37,7 @@ pub fn run_scene(scene: &LoadedScene, out_dir: &Path, opts: &RunOptions) -> Resu
         gait,
         body_length_m,
         joint_amplitude_rad,
+        warnings,
     } = setup::build(scene)?;
     let s = &scene.scene;
     let mut summary = Summary {
@@ -46,6 +47,7 @@ pub fn run_scene(scene: &LoadedScene, out_dir: &Path, opts: &RunOptions) -> Resu
         overrides: scene.overrides.clone(),
         robot: sim.model.name.clone(),
         medium: s.medium.kind().into(),
+        warnings,
         dt_s: sim.dt(),
         particles: sim.medium().particle_count(),
         body_length_m,
@@ -149,4 +151,20 @@ fn fill(
     } else {
         0.0
     };
+    summary.particle_steps_per_s = if wall > 0.0 {
+        sim.medium().particle_count() as f64 * sim.steps() as f64 / wall
+    } else {
+        0.0
+    };
+    let p = sim.profile();
+    summary.profile_s = [
+        ("control", p.control),
+        ("medium_wrenches", p.medium_wrenches),
+        ("robot", p.robot),
+        ("medium_advance", p.medium_advance),
+    ]
+    .into_iter()
+    .chain(sim.medium().stage_seconds())
+    .map(|(k, v)| (k.to_string(), v))
+    .collect();
 }

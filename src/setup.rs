@@ -21,6 +21,8 @@ pub struct Setup {
     pub sim: Simulation,
     pub gait: Option<GaitInfo>,
     pub body_length_m: f64,
+    /// Things the user should know before trusting the result (bed too small, …).
+    pub warnings: Vec<String>,
     /// The joint amplitude the controller uses (rad), for the summary.
     pub joint_amplitude_rad: Option<f64>,
 }
@@ -350,6 +352,23 @@ pub fn build(scene: &LoadedScene) -> Result<Setup> {
             (Box::new(wave), Some(gait), Some(theta0))
         }
     };
+    let mut warnings = Vec::new();
+    if let (Some(bed), Some(g), Some(theta0)) = (bed.as_ref(), gait, amplitude) {
+        let chain = body_chain(&model, s.controller_periods());
+        let half_width = model
+            .aabb_at_zero()
+            .map_or(0.0, |(lo, hi)| 0.5 * (hi.y - lo.y));
+        let envelope = chain.shape(theta0).amplitude_m + half_width;
+        // Upper estimate of the path: η = 0.5 (the sandfish's, above the robot's 0.34) at the
+        // wave speed after the ramp-in.
+        let swim_time = (s.time.duration_s - g.ramp_s).max(0.0);
+        let travel = 0.5 * g.frequency_hz * g.wavelength_m * swim_time;
+        let start = start_pose(&model, scene, Some(bed))?.root.translation;
+        warnings = bed_margin_warnings(bed, start, body_length_m, envelope, travel);
+        for w in &warnings {
+            eprintln!("warning: {w}");
+        }
+    }
     let medium = medium(scene, bed.as_ref(), &robot)?;
     drop(bed);
     let sim = Simulation::new(model, robot, servos, controller, medium)?;
@@ -358,5 +377,65 @@ pub fn build(scene: &LoadedScene) -> Result<Setup> {
         gait,
         body_length_m,
         joint_amplitude_rad: amplitude,
+        warnings,
     })
+}
+
+/// Grain diameters of granular medium between the robot and a wall (or its periodic image)
+/// below which the boundary is likely to change the result: force chains in a dense bed carry
+/// load over a few grain diameters, so closer than this the robot pushes on the container.
+pub const BED_MARGIN_DIAMETERS: f64 = 5.0;
+
+/// Warnings when the robot's path or lateral envelope comes closer to a wall, or to its own
+/// periodic image, than `BED_MARGIN_DIAMETERS` grains. The robot starts with its head (root
+/// frame) at `start`, heading +x, spans `body_length` behind it, sways ±`envelope` sideways,
+/// and travels at most `travel` forward.
+pub fn bed_margin_warnings(
+    bed: &Bed,
+    start: Vector,
+    body_length: f64,
+    envelope: f64,
+    travel: f64,
+) -> Vec<String> {
+    let spec = bed.spec();
+    let c = &spec.container;
+    let margin = BED_MARGIN_DIAMETERS * spec.particles.diameter;
+    let mut w = Vec::new();
+    // x: ahead and behind.
+    if c.periodic[0] {
+        let gap = c.size[0] - body_length;
+        if gap < travel + margin {
+            w.push(format!(
+                "bed: the robot ({body_length:.3} m) may travel up to ≈{travel:.3} m in a periodic box {:.3} m long: its head reaches the grains its tail disturbed after {gap:.3} m; a box ≥ {:.3} m long avoids that (bed_replicate or a longer bed)",
+                c.size[0],
+                body_length + travel + margin
+            ));
+        }
+    } else {
+        let ahead = c.size[0] - (start.x + travel);
+        let behind = start.x - body_length;
+        if ahead.min(behind) < margin {
+            w.push(format!(
+                "bed: the robot's path comes within {:.3} m of an x wall (margin {margin:.3} m = {BED_MARGIN_DIAMETERS} grains); move it or lengthen the bed",
+                ahead.min(behind)
+            ));
+        }
+    }
+    // y: the lateral envelope.
+    if c.periodic[1] {
+        let gap = c.size[1] - 2.0 * envelope;
+        if gap < margin {
+            w.push(format!(
+                "bed: the robot's lateral envelope (±{envelope:.3} m) leaves {gap:.3} m to its periodic image across y (margin {margin:.3} m); widen the bed"
+            ));
+        }
+    } else {
+        let side = (start.y - envelope).min(c.size[1] - start.y - envelope);
+        if side < margin {
+            w.push(format!(
+                "bed: the robot's lateral envelope (±{envelope:.3} m) comes within {side:.3} m of a y wall (margin {margin:.3} m); widen the bed"
+            ));
+        }
+    }
+    w
 }

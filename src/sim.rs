@@ -12,6 +12,7 @@ use crate::error::{Error, Result};
 use crate::math::Vector;
 use crate::medium::{LinkState, Medium, Wrench};
 use crate::robot::{MotorCommand, RobotBody, RobotModel, Servo, ServoCommand};
+use std::time::Instant;
 
 /// A running simulation.
 pub struct Simulation {
@@ -32,6 +33,21 @@ pub struct Simulation {
     motor_cmds: Vec<MotorCommand>,
     /// An extra force on one link (tests and probes).
     probe: Option<(usize, Vector)>,
+    /// Wall seconds per stage of `step`, for the run's profile.
+    profile: StageSeconds,
+}
+
+/// Wall seconds spent in each stage of `Simulation::step` so far.
+#[derive(Clone, Copy, Debug, Default, serde::Serialize)]
+pub struct StageSeconds {
+    /// Joint read-out, controller, servos, motor commands.
+    pub control: f64,
+    /// The medium's wrenches on the links (DEM: coupling and the second half kick).
+    pub medium_wrenches: f64,
+    /// rapier's multibody step and the momentum projection.
+    pub robot: f64,
+    /// The medium's own advance (DEM: first half kick, drift, neighbour lists, forces).
+    pub medium_advance: f64,
 }
 
 /// Per-joint quantities of the current step.
@@ -93,6 +109,7 @@ impl Simulation {
             wrenches: vec![Wrench::ZERO; links],
             motor_cmds: vec![MotorCommand::default(); n],
             probe: None,
+            profile: StageSeconds::default(),
         };
         sim.robot.read_link_states(&mut sim.links);
         sim.robot.read_joint_positions(&mut sim.state.positions);
@@ -180,8 +197,14 @@ impl Simulation {
         self.probe = None;
     }
 
+    /// Wall seconds per stage so far.
+    pub fn profile(&self) -> StageSeconds {
+        self.profile
+    }
+
     /// Advances by one dt.
     pub fn step(&mut self) -> Result<()> {
+        let t0 = Instant::now();
         let time = self.time();
         let st = &mut self.state;
         self.robot.read_joint_positions(&mut st.positions);
@@ -215,6 +238,7 @@ impl Simulation {
             };
         }
         self.robot.set_motors(&self.motor_cmds);
+        let t1 = Instant::now();
 
         self.wrenches.fill(Wrench::ZERO);
         self.medium.link_wrenches(
@@ -228,9 +252,17 @@ impl Simulation {
                 w.force += f;
             }
         }
+        let t2 = Instant::now();
         self.robot.apply_wrenches(&self.wrenches);
         self.robot.step();
+        let t3 = Instant::now();
         self.medium.advance(self.dt)?;
+        let t4 = Instant::now();
+        let p = &mut self.profile;
+        p.control += (t1 - t0).as_secs_f64();
+        p.medium_wrenches += (t2 - t1).as_secs_f64();
+        p.robot += (t3 - t2).as_secs_f64();
+        p.medium_advance += (t4 - t3).as_secs_f64();
         self.steps += 1;
         self.robot.read_link_states(&mut self.links);
         self.check_robot()

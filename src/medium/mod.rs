@@ -93,6 +93,12 @@ pub trait Medium: Send {
         0
     }
 
+    /// Seconds spent in the medium's own sub-stages so far (for the run's profile), e.g. DEM's
+    /// robot–particle coupling.
+    fn stage_seconds(&self) -> Vec<(&'static str, f64)> {
+        Vec::new()
+    }
+
     /// The medium's particles as one VTK PolyData document, for frames (None: nothing to show).
     fn particle_frame(&self) -> Option<String> {
         None

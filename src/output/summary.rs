@@ -13,6 +13,8 @@ pub struct Summary {
     pub robot: String,
     pub medium: String,
     pub completed: bool,
+    /// Warnings about the set-up (bed too small, …).
+    pub warnings: Vec<String>,
     pub error: Option<String>,
     pub sim_time_s: f64,
     pub wall_time_s: f64,
@@ -36,4 +38,9 @@ pub struct Summary {
     pub mean_abs_torque_n_m: Option<f64>,
     pub mean_mechanical_power_w: Option<f64>,
     pub wall_s_per_sim_s: f64,
+    /// Particle-steps per wall second of the whole run (0 without particles).
+    pub particle_steps_per_s: f64,
+    /// Wall seconds per stage of the step (see `sim::StageSeconds`) plus the medium's own
+    /// sub-stages (DEM: `coupling`).
+    pub profile_s: std::collections::BTreeMap<String, f64>,
 }

@@ -6,8 +6,10 @@ use crate::error::{Error, Result};
 pub const DEFAULT_SCENE: &str = include_str!("../../configs/default.toml");
 
 /// Built-in bed specs, addressed in scenes as `bed_spec = "builtin:NAME"`.
-pub const BED_SPECS: &[(&str, &str)] =
-    &[("default-bed", include_str!("../../configs/default-bed.toml"))];
+pub const BED_SPECS: &[(&str, &str)] = &[(
+    "default-bed",
+    include_str!("../../configs/default-bed.toml"),
+)];
 
 /// Text of built-in bed spec `name`.
 pub fn bed_spec(name: &str) -> Result<&'static str> {

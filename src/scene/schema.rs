@@ -29,6 +29,17 @@ fn default_gravity() -> [f64; 3] {
     [0.0, 0.0, -crate::math::STANDARD_GRAVITY]
 }
 
+impl Scene {
+    /// Periods on the body of the wave controller (1 for other controllers).
+    pub fn controller_periods(&self) -> f64 {
+        match &self.controller {
+            ControllerSection::Wave {
+                periods_on_body, ..
+            } => *periods_on_body,
+        }
+    }
+}
+
 /// The robot and its start pose.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]

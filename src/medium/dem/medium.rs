@@ -26,6 +26,8 @@ pub struct DemMedium {
     coupler: Coupler,
     first: bool,
     last: CouplingStats,
+    /// Wall seconds spent in the robot–particle coupling.
+    coupling_s: f64,
 }
 
 impl DemMedium {
@@ -40,6 +42,7 @@ impl DemMedium {
             coupler: Coupler::default(),
             first: true,
             last: CouplingStats::default(),
+            coupling_s: 0.0,
         })
     }
 
@@ -65,9 +68,11 @@ impl Medium for DemMedium {
         shapes: &[LinkShapes],
         out: &mut [Wrench],
     ) -> Result<()> {
+        let start = std::time::Instant::now();
         self.last = self
             .coupler
             .couple(&mut self.world, links, shapes, &self.law, out);
+        self.coupling_s += start.elapsed().as_secs_f64();
         if self.first {
             self.first = false;
             Ok(())
@@ -97,6 +102,10 @@ impl Medium for DemMedium {
 
     fn particle_count(&self) -> usize {
         self.world.len()
+    }
+
+    fn stage_seconds(&self) -> Vec<(&'static str, f64)> {
+        vec![("coupling", self.coupling_s)]
     }
 
     fn particle_frame(&self) -> Option<String> {

@@ -1,0 +1,22 @@
+//! The bed-size check: the paper scene's bed leaves the robot more than the stated margin
+//! (5 grain diameters) to its periodic image ahead and beside; a bed cut to 3 × 1 copies of the
+//! peer bed (0.359 × 0.120 m) does not, and the set-up says so.
+
+use sandswim::scene::LoadedScene;
+use std::path::Path;
+
+fn warnings(set: &[&str]) -> Vec<String> {
+    let set: Vec<String> = set.iter().map(|s| s.to_string()).collect();
+    let scene = LoadedScene::from_file(Path::new("configs/paper.toml"), &set).unwrap();
+    sandswim::setup::build(&scene).unwrap().warnings
+}
+
+#[test]
+fn paper_bed_is_large_enough_and_a_small_one_is_flagged() {
+    let w = warnings(&["medium.threads=1"]);
+    assert!(w.is_empty(), "paper scene warns: {w:?}");
+    let w = warnings(&["medium.threads=1", "medium.bed_replicate=[3, 1]"]);
+    assert_eq!(w.len(), 2, "expected an x and a y warning: {w:?}");
+    assert!(w[0].contains("periodic box 0.359 m long"), "{}", w[0]);
+    assert!(w[1].contains("across y"), "{}", w[1]);
+}
