@@ -100,13 +100,11 @@ fn bad_scenes_exit_2_naming_the_field() {
 fn default_scene_writes_every_summary_key() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("out");
-    // Shortened (the default runs 3.5 s); one whole cycle after the 0.5 s ramp.
+    // Shortened to 0.1 s (the default swims 2 s; its bed, ≈1e4 coarse grains, is poured first).
     let o = sandswim(&[
         "run",
         "--set",
-        "time.duration_s=1.6",
-        "--set",
-        "time.dt_s=2e-5",
+        "time.duration_s=0.1",
         "--out",
         out.to_str().unwrap(),
     ]);
@@ -137,5 +135,7 @@ fn default_scene_writes_every_summary_key() {
     assert_eq!(v["completed"], true);
     let csv = std::fs::read_to_string(out.join("timeseries.csv")).unwrap();
     assert!(csv.starts_with("time_s,com_x_m"));
-    assert!(csv.lines().count() > 100);
+    assert!(csv.lines().count() > 5);
+    assert_eq!(v["medium"], "dem");
+    assert!(v["particles"].as_u64().unwrap() > 5000);
 }
