@@ -31,7 +31,9 @@ fn error(medium: &str) -> String {
 #[test]
 fn dem_fields_are_validated_by_name() {
     assert!(error("").contains("bed_spec"));
-    assert!(error("bed = \"a.bed\"\nbed_spec = \"s.toml\"").contains("exactly one"));
+    // bed and bed_spec together are valid (the spec's bed kept at `bed`); a zero copy count
+    // of a replicated bed is not.
+    assert!(error("bed = \"a.bed\"\nbed_replicate = [0, 2]").contains("medium.bed_replicate"));
     assert!(error("bed = \"a.bed\"\nmu_body_particle = -0.1").contains("medium.mu_body_particle"));
     assert!(error("bed = \"a.bed\"\nthreads = 0").contains("medium.threads"));
     assert!(error("bed = \"a.bed\"\nburial_depth_m = nan").contains("medium.burial_depth_m"));

@@ -50,7 +50,10 @@ impl DemWorld {
                     (l0, h0)
                 }
             } else {
-                (l0.max(0), h0.min(n - 1))
+                // Clamp both ends as `Grid::coord` clamps particles (walls, and the capped top
+                // layer that holds everything above it): a box above the last layer must still
+                // visit that layer.
+                (l0.clamp(0, n - 1), h0.clamp(0, n - 1))
             };
         }
         let centre = 0.5 * (lo + hi);
