@@ -38,7 +38,12 @@ pub fn run_scene(scene: &LoadedScene, out_dir: &Path, opts: &RunOptions) -> Resu
         body_length_m,
         joint_amplitude_rad,
         warnings,
-    } = setup::build(scene)?;
+    } = setup::build_with(
+        scene,
+        &setup::BuildOptions {
+            controller_log: Some(out_dir.join("controller.log")),
+        },
+    )?;
     let s = &scene.scene;
     let mut summary = Summary {
         sandswim_version: env!("CARGO_PKG_VERSION").into(),
@@ -95,6 +100,9 @@ pub fn run_scene(scene: &LoadedScene, out_dir: &Path, opts: &RunOptions) -> Resu
         if let Err(e) = sim.step() {
             result = Err(e);
             break;
+        }
+        if sim.steps() == total_steps {
+            result = sim.finish();
         }
         let t = sim.time();
         metrics.record_com(t, sim.com());

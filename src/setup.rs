@@ -1,5 +1,7 @@
 //! Scene → running `Simulation`: load the robot, place it, build servos, controller, medium.
 
+use crate::control::process::{joint_infos, Hello, ProcessController, ProcessSpec, PROTOCOL};
+use crate::control::trajectory::Trajectory;
 use crate::control::wave::shape::Chain;
 use crate::control::wave::TravelingWave;
 use crate::control::Controller;
@@ -14,7 +16,16 @@ use crate::metrics::GaitInfo;
 use crate::robot::{urdf, RobotBody, RobotModel, Servo, ServoParams, StartPose};
 use crate::scene::{builtin, ControllerSection, LoadedScene, MediumSection, ServoOverride};
 use crate::sim::Simulation;
-use std::path::Path;
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+/// Puts the scene's name in front of an input error.
+fn prefix_input(e: Error, source: &str) -> Error {
+    match e {
+        Error::Input(m) => Error::input(format!("scene {source}: {m}")),
+        e => e,
+    }
+}
 
 /// What the runner needs besides the simulation.
 pub struct Setup {
@@ -299,8 +310,21 @@ fn medium(scene: &LoadedScene, bed: Option<&Bed>, robot: &RobotBody) -> Result<B
     })
 }
 
+/// Options of `build_with` that a scene does not say.
+#[derive(Clone, Debug, Default)]
+pub struct BuildOptions {
+    /// Where an external controller process's stderr goes (the runner passes
+    /// `OUT/controller.log`); `None` leaves it on sandswim's stderr.
+    pub controller_log: Option<PathBuf>,
+}
+
 /// Builds the simulation a scene describes.
 pub fn build(scene: &LoadedScene) -> Result<Setup> {
+    build_with(scene, &BuildOptions::default())
+}
+
+/// Builds the simulation a scene describes, with `opts`.
+pub fn build_with(scene: &LoadedScene, opts: &BuildOptions) -> Result<Setup> {
     let model = load_robot(scene)?;
     let bed = load_dem_bed(scene)?;
     let s = &scene.scene;
@@ -350,6 +374,48 @@ pub fn build(scene: &LoadedScene) -> Result<Setup> {
                 ramp_s: *ramp_s,
             };
             (Box::new(wave), Some(gait), Some(theta0))
+        }
+        ControllerSection::Process {
+            command,
+            rate_hz,
+            timeout_s,
+            latency_ticks,
+        } => {
+            let spec = ProcessSpec {
+                command: command.clone(),
+                cwd: scene.base_dir.clone(),
+                rate_hz: *rate_hz,
+                timeout: Duration::from_secs_f64(*timeout_s),
+                latency_ticks: *latency_ticks as usize,
+                log: opts.controller_log.clone(),
+            };
+            let hello = Hello {
+                kind: "hello",
+                protocol: PROTOCOL,
+                robot: model.name.clone(),
+                joints: joint_infos(&model),
+                rate_hz: rate_hz.unwrap_or(1.0 / s.time.dt_s),
+                dt_s: s.time.dt_s,
+            };
+            let c = ProcessController::spawn(&spec, hello)
+                .map_err(|e| prefix_input(e, &scene.source))?;
+            (Box::new(c), None, None)
+        }
+        ControllerSection::Trajectory {
+            file,
+            interpolation,
+            looped,
+            rate_hz,
+        } => {
+            let names: Vec<&str> = model.joints.iter().map(|j| j.name.as_str()).collect();
+            let t = Trajectory::load(
+                &scene.resolve(file),
+                &names,
+                *interpolation,
+                *looped,
+                *rate_hz,
+            )?;
+            (Box::new(t), None, None)
         }
     };
     let mut warnings = Vec::new();

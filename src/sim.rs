@@ -202,6 +202,11 @@ impl Simulation {
         self.profile
     }
 
+    /// Ends the run: tells the controller (an external process says goodbye and exits).
+    pub fn finish(&mut self) -> Result<()> {
+        self.controller.finish()
+    }
+
     /// Advances by one dt.
     pub fn step(&mut self) -> Result<()> {
         let t0 = Instant::now();
@@ -211,7 +216,12 @@ impl Simulation {
         self.robot.read_joint_velocities(&mut st.velocities);
 
         if self.steps >= self.next_control_step {
+            let com = self.com();
+            let heading = self.heading();
+            let st = &mut self.state;
             let input = ControlInput {
+                com: [com.x, com.y, com.z],
+                heading,
                 time,
                 positions: &st.positions,
                 velocities: &st.velocities,
@@ -221,6 +231,7 @@ impl Simulation {
             check_targets(&st.targets, time)?;
             self.next_control_step += self.control_every;
         }
+        let st = &mut self.state;
 
         for k in 0..self.servos.len() {
             let t = st.targets[k];

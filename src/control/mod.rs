@@ -1,6 +1,8 @@
 //! Controllers: time and joint state in, joint targets out, at the controller's own rate
 //! (targets are held between ticks).
 
+pub mod process;
+pub mod trajectory;
 pub mod wave;
 
 use crate::error::Result;
@@ -16,6 +18,10 @@ pub struct ControlInput<'a> {
     pub velocities: &'a [f64],
     /// Servo torque per joint at the last step (N·m), after clamping.
     pub torques: &'a [f64],
+    /// Centre of mass of the robot (m, world frame).
+    pub com: [f64; 3],
+    /// Heading of the root link's x axis in the horizontal plane (rad).
+    pub heading: f64,
 }
 
 /// A joint target: position and feed-forward velocity.
@@ -37,4 +43,9 @@ pub trait Controller: Send {
 
     /// Writes one target per joint into `out`.
     fn targets(&mut self, input: &ControlInput<'_>, out: &mut [JointTarget]) -> Result<()>;
+
+    /// Called once when the run ends normally (the process controller says `bye`).
+    fn finish(&mut self) -> Result<()> {
+        Ok(())
+    }
 }

@@ -36,6 +36,7 @@ impl Scene {
             ControllerSection::Wave {
                 periods_on_body, ..
             } => *periods_on_body,
+            _ => 1.0,
         }
     }
 }
@@ -129,6 +130,61 @@ pub enum ControllerSection {
         #[serde(default)]
         rate_hz: Option<f64>,
     },
+    /// An external process speaking JSON lines on stdin/stdout (`control::process`).
+    Process {
+        /// Program and arguments; a relative program path (one with a `/`) resolves against the
+        /// scene's directory, which is also the process's working directory.
+        command: Vec<String>,
+        /// Control rate (Hz); absent = every physics step.
+        #[serde(default)]
+        rate_hz: Option<f64>,
+        /// Seconds to wait for each reply (ready, targets) before the run fails.
+        #[serde(default = "default_timeout")]
+        timeout_s: f64,
+        /// Targets computed from tick K apply at tick K + latency_ticks.
+        #[serde(default)]
+        latency_ticks: u64,
+    },
+    /// Playback of joint targets from a CSV file (`control::trajectory`).
+    Trajectory {
+        /// CSV file, relative to the scene: `time_s` and one column per joint (`<joint>` or
+        /// `<joint>_target_rad`).
+        file: String,
+        #[serde(default)]
+        interpolation: Interpolation,
+        /// Repeat the trajectory after its last time.
+        #[serde(default, rename = "loop")]
+        looped: bool,
+        /// Control rate (Hz); absent = every physics step.
+        #[serde(default)]
+        rate_hz: Option<f64>,
+    },
+}
+
+/// How a trajectory is sampled between its rows.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Interpolation {
+    /// Straight lines between rows (velocity feed-forward = the line's slope).
+    #[default]
+    Linear,
+    /// Each row's value until the next row (zero velocity feed-forward).
+    Hold,
+}
+
+impl ControllerSection {
+    /// Scene keyword of the controller.
+    pub fn kind(&self) -> &'static str {
+        match self {
+            ControllerSection::Wave { .. } => "wave",
+            ControllerSection::Process { .. } => "process",
+            ControllerSection::Trajectory { .. } => "trajectory",
+        }
+    }
+}
+
+fn default_timeout() -> f64 {
+    5.0
 }
 
 fn one() -> f64 {

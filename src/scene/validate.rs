@@ -107,6 +107,35 @@ pub fn validate(scene: &Scene, source: &str) -> Result<()> {
                 }
             }
         }
+        ControllerSection::Process {
+            command,
+            rate_hz,
+            timeout_s,
+            latency_ticks,
+        } => {
+            if command.is_empty() || command[0].is_empty() {
+                return Err(c.fail(
+                    "controller.command",
+                    format!("{command:?}"),
+                    "give the program and its arguments, e.g. [\"python3\", \"ctl.py\"]",
+                ));
+            }
+            if let Some(r) = rate_hz {
+                c.positive("controller.rate_hz", *r)?;
+            }
+            c.positive("controller.timeout_s", *timeout_s)?;
+            if *latency_ticks > 1_000_000 {
+                return Err(c.fail("controller.latency_ticks", latency_ticks, "must be ≤ 1e6"));
+            }
+        }
+        ControllerSection::Trajectory { file, rate_hz, .. } => {
+            if file.is_empty() {
+                return Err(c.fail("controller.file", "\"\"", "give a CSV file"));
+            }
+            if let Some(r) = rate_hz {
+                c.positive("controller.rate_hz", *r)?;
+            }
+        }
     }
     match &scene.medium {
         MediumSection::Vacuum {} => {}
