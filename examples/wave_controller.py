@@ -8,7 +8,8 @@ velocity feed-forward. The arithmetic follows the Rust code term by term so that
 agree to rounding.
 
     python3 wave_controller.py --amplitude 1.0 --frequency 1.0 --periods 1.0 --ramp 0.5
-    [--exit-after N] [--bad-line-at N] [--nan-at N] [--hang-at N]    (fault injection for the tests)
+    [--exit-after N] [--bad-line-at N] [--nan-at N] [--hang-at N]
+    [--wrong-tick-at N] [--short-at N]    (fault injection for the tests)
 """
 import argparse
 import json
@@ -34,6 +35,8 @@ def main():
     p.add_argument("--bad-line-at", type=int, default=None)
     p.add_argument("--nan-at", type=int, default=None)
     p.add_argument("--hang-at", type=int, default=None)
+    p.add_argument("--wrong-tick-at", type=int, default=None)
+    p.add_argument("--short-at", type=int, default=None)
     a = p.parse_args()
 
     def send(msg):
@@ -71,6 +74,10 @@ def main():
                 vel.append(dr * th * math.sin(phase) + r * th * w * math.cos(phase))
             if a.nan_at is not None and k >= a.nan_at:
                 pos[2] = float("nan")
+            if a.short_at is not None and k >= a.short_at:
+                pos.pop()
+            if a.wrong_tick_at is not None and k >= a.wrong_tick_at:
+                k += 1
             send({"type": "targets", "tick": k, "position_rad": pos, "velocity_rad_s": vel})
         elif kind == "bye":
             break

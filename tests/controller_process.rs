@@ -206,7 +206,7 @@ fn controller_that_exits_stops_the_run() {
 fn malformed_line_stops_the_run() {
     assert_fails(
         &["--bad-line-at", "50"],
-        &["tick 50", "malformed line", "\"this is not json\""],
+        &["tick 50", "malformed line", "`this is not json`"],
         None,
     );
 }
@@ -217,11 +217,33 @@ fn nan_target_stops_the_run() {
 }
 
 #[test]
+fn wrong_tick_stops_the_run() {
+    assert_fails(
+        &["--wrong-tick-at", "50"],
+        &[
+            "tick 50",
+            "targets for tick 51, expected tick 50",
+            "`{\"type\": \"targets\", \"tick\": 51,",
+        ],
+        None,
+    );
+}
+
+#[test]
+fn wrong_array_length_stops_the_run() {
+    assert_fails(
+        &["--short-at", "50"],
+        &["tick 50", "position_rad has 5 values for 6 joints"],
+        None,
+    );
+}
+
+#[test]
 fn hanging_controller_times_out() {
     assert_fails(
         &["--hang-at", "50"],
-        &["tick 50", "no targets for tick 50 within timeout_s = 0.3 s"],
-        Some(0.3),
+        &["tick 50", "no targets for tick 50 within timeout_s = 2 s"],
+        Some(2.0),
     );
 }
 

@@ -127,13 +127,21 @@ pub struct ProcessController {
     initial: Vec<JointTarget>,
 }
 
-/// The first `QUOTE_CHARS` characters of a line.
+/// The first `QUOTE_CHARS` characters of a line, in backticks, control characters escaped.
 fn quote(line: &str) -> String {
-    let mut q: String = line.chars().take(QUOTE_CHARS).collect();
+    let mut q = String::from("`");
+    for c in line.chars().take(QUOTE_CHARS) {
+        if c.is_control() {
+            q.extend(c.escape_default());
+        } else {
+            q.push(c);
+        }
+    }
     if line.chars().count() > QUOTE_CHARS {
         q.push('…');
     }
-    format!("{q:?}")
+    q.push('`');
+    q
 }
 
 impl ProcessController {
@@ -487,6 +495,7 @@ mod tests {
     fn long_lines_are_truncated_in_errors() {
         let q = quote(&"x".repeat(1000));
         assert!(q.chars().count() < QUOTE_CHARS + 5, "{q}");
-        assert!(q.ends_with("…\""));
+        assert!(q.ends_with("…`"));
+        assert_eq!(quote("a\tb"), "`a\\tb`");
     }
 }
