@@ -83,10 +83,7 @@ impl Simulation {
             )));
         }
         let dt = robot.dt();
-        let control_every = match controller.rate_hz() {
-            Some(hz) => ((1.0 / (hz * dt)).round() as u64).max(1),
-            None => 1,
-        };
+        let control_every = control_every(controller.rate_hz(), dt);
         let links = model.links.len();
         let mut sim = Simulation {
             model,
@@ -202,6 +199,14 @@ impl Simulation {
         self.profile
     }
 
+    /// Replaces the controller (a library caller's own `Controller`, see `control`); it ticks
+    /// first at the next step, then at its own rate.
+    pub fn set_controller(&mut self, controller: Box<dyn Controller>) {
+        self.control_every = control_every(controller.rate_hz(), self.dt);
+        self.controller = controller;
+        self.next_control_step = self.steps;
+    }
+
     /// Ends the run: tells the controller (an external process says goodbye and exits).
     pub fn finish(&mut self) -> Result<()> {
         self.controller.finish()
@@ -294,6 +299,14 @@ impl Simulation {
             }
         }
         Ok(())
+    }
+}
+
+/// Physics steps per controller tick.
+fn control_every(rate_hz: Option<f64>, dt: f64) -> u64 {
+    match rate_hz {
+        Some(hz) => ((1.0 / (hz * dt)).round() as u64).max(1),
+        None => 1,
     }
 }
 

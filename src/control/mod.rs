@@ -1,5 +1,46 @@
 //! Controllers: time and joint state in, joint targets out, at the controller's own rate
 //! (targets are held between ticks).
+//!
+//! Scenes pick a built-in controller (`wave`), an external process (`process`) or a CSV
+//! playback (`trajectory`). From Rust, any `Controller` can drive a scene's simulation:
+//!
+//! ```
+//! use sandswim::control::{ControlInput, Controller, JointTarget};
+//! use sandswim::scene::LoadedScene;
+//!
+//! /// Holds every joint at one angle.
+//! struct Hold(f64);
+//!
+//! impl Controller for Hold {
+//!     fn kind(&self) -> &'static str {
+//!         "hold"
+//!     }
+//!     fn rate_hz(&self) -> Option<f64> {
+//!         Some(1000.0)
+//!     }
+//!     fn targets(&mut self, _: &ControlInput<'_>, out: &mut [JointTarget]) -> sandswim::Result<()> {
+//!         out.fill(JointTarget { position: self.0, velocity: 0.0 });
+//!         Ok(())
+//!     }
+//! }
+//!
+//! let text = r#"
+//!     gravity_m_s2 = [0.0, 0.0, 0.0]
+//!     robot = { urdf = "builtin:sandfish7" }
+//!     controller = { kind = "wave", frequency_hz = 1.0, joint_amplitude_rad = 0.5 }
+//!     medium = { kind = "vacuum" }
+//!     time = { duration_s = 0.1, dt_s = 5e-5 }
+//! "#;
+//! let scene = LoadedScene::from_str(text, "example", None, &[])?;
+//! let mut sim = sandswim::setup::build(&scene)?.sim;
+//! sim.set_controller(Box::new(Hold(0.3)));
+//! while sim.time() < 0.1 {
+//!     sim.step()?;
+//! }
+//! // The servos (6.2 rad/s) reach 0.3 rad in 0.05 s and hold it.
+//! assert!(sim.joints().positions.iter().all(|a| (a - 0.3).abs() < 1e-2));
+//! # Ok::<(), sandswim::Error>(())
+//! ```
 
 pub mod process;
 pub mod trajectory;
