@@ -95,6 +95,9 @@ fn servo_params(model: &RobotModel, scene: &LoadedScene) -> Result<Vec<Servo>> {
                 if let Some(v) = o.max_speed_rad_s {
                     p.max_speed = v;
                 }
+                if let Some(v) = o.deadband_rad {
+                    p.deadband = v;
+                }
             };
             apply(&mut p, &sec.all());
             if let Some(o) = sec.joints.get(&j.name) {

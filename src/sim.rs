@@ -243,10 +243,11 @@ impl Simulation {
             let servo = &mut self.servos[k];
             let cmd = servo.command(t.position, t.velocity, self.dt);
             st.commands[k] = cmd;
-            st.torques[k] = servo.pd_torque(&cmd, st.positions[k], st.velocities[k]);
+            let angle = st.positions[k];
+            st.torques[k] = servo.pd_torque(&cmd, angle, st.velocities[k]);
             let p = servo.params;
             self.motor_cmds[k] = MotorCommand {
-                target_position: cmd.position,
+                target_position: servo.p_set_point(cmd.position, angle),
                 target_velocity: cmd.velocity,
                 kp: p.kp,
                 kd: p.kd,

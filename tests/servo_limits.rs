@@ -77,3 +77,21 @@ fn torque_limit_caps_torque_and_tracking_collapses() {
         "tracking rms {rms} rad: the torque limit did not bite"
     );
 }
+
+#[test]
+fn deadband_leaves_errors_below_it_uncorrected() {
+    // A 0.02 rad deadband: errors inside it go uncorrected by the P term (the D term still
+    // tracks the feed-forward velocity, so they drift slowly): tracking rms grows well above
+    // the servo's own ≈5.6e-5 rad (measured 9.8e-4 rad) but stays below the deadband.
+    let base = ["servo.max_speed_rad_s=7.5", "time.dt_s=5e-5"];
+    let (_, _, _, rms0) = run(&base);
+    let mut db = base.to_vec();
+    db.push("servo.deadband_rad=0.02");
+    let (_, _, _, rms_db) = run(&db);
+    eprintln!("rms without deadband {rms0}, with 0.02 rad {rms_db}");
+    assert!(rms0 < 1e-4, "{rms0}");
+    assert!(
+        rms_db > 5.0 * rms0 && rms_db < 0.02,
+        "tracking rms {rms_db} rad"
+    );
+}

@@ -6,6 +6,10 @@
 //! τ = kp·(θ* − θ) + kd·(θ̇* − θ̇) clamped to ±τ_max implicitly within the step. rapier cannot
 //! report the torque it applied, so `pd_torque` evaluates the same law explicitly at the start
 //! of the step for the outputs.
+//!
+//! An optional **deadband** db, evaluated on the joint angle at the start of the step:
+//! position errors |e| ≤ db give no proportional torque, larger ones act as e − sign(e)·db
+//! (the P set point handed to rapier is moved accordingly); the D term is unchanged.
 
 use super::model::JointModel;
 use serde::{Deserialize, Serialize};
@@ -21,6 +25,9 @@ pub struct ServoParams {
     pub max_torque: f64,
     /// Speed limit of the set point (rad/s): the servo's no-load speed.
     pub max_speed: f64,
+    /// Deadband of the position error (rad); 0 = none.
+    #[serde(default)]
+    pub deadband: f64,
 }
 
 /// Position error at which the default proportional gain reaches the torque limit (rad).
@@ -39,6 +46,7 @@ impl ServoParams {
             kd: kp * DEFAULT_DAMPING_TIME_S,
             max_torque: j.effort,
             max_speed: j.velocity,
+            deadband: 0.0,
         }
     }
 }
@@ -84,10 +92,25 @@ impl Servo {
         ServoCommand { position, velocity }
     }
 
-    /// The PD law's torque for the given command and joint state, clamped to the limit.
+    /// The P set point after the deadband: `angle` inside it, else `set_point` moved toward
+    /// `angle` by the deadband.
+    pub fn p_set_point(&self, set_point: f64, angle: f64) -> f64 {
+        let db = self.params.deadband;
+        let e = set_point - angle;
+        if db <= 0.0 {
+            set_point
+        } else if e.abs() <= db {
+            angle
+        } else {
+            set_point - db * e.signum()
+        }
+    }
+
+    /// The PD law's torque for the given command and joint state (after the deadband),
+    /// clamped to the limit.
     pub fn pd_torque(&self, cmd: &ServoCommand, angle: f64, velocity: f64) -> f64 {
         let p = &self.params;
-        (p.kp * (cmd.position - angle) + p.kd * (cmd.velocity - velocity))
+        (p.kp * (self.p_set_point(cmd.position, angle) - angle) + p.kd * (cmd.velocity - velocity))
             .clamp(-p.max_torque, p.max_torque)
     }
 
@@ -107,7 +130,24 @@ mod tests {
             kd: 1.0,
             max_torque: 2.0,
             max_speed: 5.0,
+            deadband: 0.0,
         })
+    }
+
+    #[test]
+    fn deadband_removes_small_errors_and_shifts_large_ones() {
+        let mut s = servo();
+        s.params.deadband = 0.01;
+        let at = |p: f64| ServoCommand {
+            position: p,
+            velocity: 0.0,
+        };
+        assert_eq!(s.pd_torque(&at(0.005), 0.0, 0.0), 0.0);
+        assert_eq!(s.pd_torque(&at(-0.01), 0.0, 0.0), 0.0);
+        // e = 0.015 acts as 0.005: 100·0.005 = 0.5 N·m.
+        assert!((s.pd_torque(&at(0.015), 0.0, 0.0) - 0.5).abs() < 1e-12);
+        assert!((s.pd_torque(&at(-0.015), 0.0, 0.0) + 0.5).abs() < 1e-12);
+        assert!((s.p_set_point(0.515, 0.5) - 0.505).abs() < 1e-12);
     }
 
     #[test]

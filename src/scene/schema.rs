@@ -78,6 +78,8 @@ pub struct ServoSection {
     pub max_torque_n_m: Option<f64>,
     /// Speed limit for every joint (rad/s).
     pub max_speed_rad_s: Option<f64>,
+    /// Position-error deadband for every joint (rad).
+    pub deadband_rad: Option<f64>,
     /// Per joint name.
     #[serde(default)]
     pub joints: BTreeMap<String, ServoOverride>,
@@ -91,6 +93,7 @@ impl ServoSection {
             kd: self.kd,
             max_torque_n_m: self.max_torque_n_m,
             max_speed_rad_s: self.max_speed_rad_s,
+            deadband_rad: self.deadband_rad,
         }
     }
 }
@@ -107,6 +110,8 @@ pub struct ServoOverride {
     pub max_torque_n_m: Option<f64>,
     /// Speed limit (rad/s).
     pub max_speed_rad_s: Option<f64>,
+    /// Position-error deadband (rad).
+    pub deadband_rad: Option<f64>,
 }
 
 /// The controller.

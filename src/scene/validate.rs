@@ -50,6 +50,9 @@ impl Check<'_> {
         if let Some(v) = s.max_speed_rad_s {
             self.positive(&format!("{prefix}max_speed_rad_s"), v)?;
         }
+        if let Some(v) = s.deadband_rad {
+            self.non_negative(&format!("{prefix}deadband_rad"), v)?;
+        }
         Ok(())
     }
 }
