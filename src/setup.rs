@@ -397,7 +397,9 @@ pub fn build_with(scene: &LoadedScene, opts: &BuildOptions) -> Result<Setup> {
                 protocol: PROTOCOL,
                 robot: model.name.clone(),
                 joints: joint_infos(&model),
-                rate_hz: rate_hz.unwrap_or(1.0 / s.time.dt_s),
+                // The rate the ticks really have: they fall on whole steps.
+                rate_hz: 1.0
+                    / (crate::sim::control_every(*rate_hz, s.time.dt_s) as f64 * s.time.dt_s),
                 dt_s: s.time.dt_s,
             };
             let c = ProcessController::spawn(&spec, hello)

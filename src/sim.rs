@@ -303,8 +303,9 @@ impl Simulation {
     }
 }
 
-/// Physics steps per controller tick.
-fn control_every(rate_hz: Option<f64>, dt: f64) -> u64 {
+/// Physics steps per controller tick: round(1 / (rate·dt)), at least 1; every step without a
+/// rate.
+pub fn control_every(rate_hz: Option<f64>, dt: f64) -> u64 {
     match rate_hz {
         Some(hz) => ((1.0 / (hz * dt)).round() as u64).max(1),
         None => 1,
