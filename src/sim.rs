@@ -83,10 +83,7 @@ impl Simulation {
             )));
         }
         let dt = robot.dt();
-        let control_every = match controller.rate_hz() {
-            Some(hz) => ((1.0 / (hz * dt)).round() as u64).max(1),
-            None => 1,
-        };
+        let control_every = control_every(controller.rate_hz(), dt);
         let links = model.links.len();
         let mut sim = Simulation {
             model,
@@ -202,6 +199,19 @@ impl Simulation {
         self.profile
     }
 
+    /// Replaces the controller (a library caller's own `Controller`, see `control`); it ticks
+    /// first at the next step, then at its own rate.
+    pub fn set_controller(&mut self, controller: Box<dyn Controller>) {
+        self.control_every = control_every(controller.rate_hz(), self.dt);
+        self.controller = controller;
+        self.next_control_step = self.steps;
+    }
+
+    /// Ends the run: tells the controller (an external process says goodbye and exits).
+    pub fn finish(&mut self) -> Result<()> {
+        self.controller.finish()
+    }
+
     /// Advances by one dt.
     pub fn step(&mut self) -> Result<()> {
         let t0 = Instant::now();
@@ -211,7 +221,12 @@ impl Simulation {
         self.robot.read_joint_velocities(&mut st.velocities);
 
         if self.steps >= self.next_control_step {
+            let com = self.com();
+            let heading = self.heading();
+            let st = &mut self.state;
             let input = ControlInput {
+                com: [com.x, com.y, com.z],
+                heading,
                 time,
                 positions: &st.positions,
                 velocities: &st.velocities,
@@ -221,16 +236,18 @@ impl Simulation {
             check_targets(&st.targets, time)?;
             self.next_control_step += self.control_every;
         }
+        let st = &mut self.state;
 
         for k in 0..self.servos.len() {
             let t = st.targets[k];
             let servo = &mut self.servos[k];
             let cmd = servo.command(t.position, t.velocity, self.dt);
             st.commands[k] = cmd;
-            st.torques[k] = servo.pd_torque(&cmd, st.positions[k], st.velocities[k]);
+            let angle = st.positions[k];
+            st.torques[k] = servo.pd_torque(&cmd, angle, st.velocities[k]);
             let p = servo.params;
             self.motor_cmds[k] = MotorCommand {
-                target_position: cmd.position,
+                target_position: servo.p_set_point(cmd.position, angle),
                 target_velocity: cmd.velocity,
                 kp: p.kp,
                 kd: p.kd,
@@ -283,6 +300,15 @@ impl Simulation {
             }
         }
         Ok(())
+    }
+}
+
+/// Physics steps per controller tick: round(1 / (rate·dt)), at least 1; every step without a
+/// rate.
+pub fn control_every(rate_hz: Option<f64>, dt: f64) -> u64 {
+    match rate_hz {
+        Some(hz) => ((1.0 / (hz * dt)).round() as u64).max(1),
+        None => 1,
     }
 }
 
