@@ -1,8 +1,11 @@
-//! The force loop: contacts (Verlet lists) and walls, gathered per particle.
+//! The force loop: contacts (half Verlet lists, Newton's third law) and walls.
 //!
-//! Each particle sums its own contacts in list order and writes only its own force/torque, so
-//! no atomics are needed and the result is bitwise the same for any thread count. Every pair
-//! is evaluated twice (once from each side); that costs flops but no synchronisation.
+//! Pass 1 evaluates every pair once, four pairs per vector lane group over the concatenated
+//! half lists, into a per-pair buffer ([`PairOut`]: force on the first partner, `c = n × Ft`
+//! and half the overlap, from which both torques follow). Pass 2 gathers per particle in a
+//! fixed order (own pairs with +, then the reverse list with −) and adds walls and damping.
+//! Each pass writes only its own slots, so no atomics are needed and the result is bitwise the
+//! same for any thread count.
 
 use super::contact::PairParams;
 use super::container::{wall_contact, Container};
@@ -11,7 +14,10 @@ use super::particles::Particles;
 use crate::math::Vector;
 use rayon::prelude::*;
 
+/// Particles per task of the gather pass.
 const CHUNK: usize = 1024;
+/// Pairs per task of the pair pass (a multiple of the lane count).
+const PAIR_CHUNK: usize = 4096;
 
 /// Shift code of the padding lanes: 1 km away, so the pair never touches.
 pub const FAR_SHIFT: u32 = 9;
@@ -33,6 +39,11 @@ pub struct OverlapMax {
     pub slot: usize,
 }
 
+/// Result of one pair: `[Fx, Fy, Fz, cx, cy, cz, h]` with F the force on the first partner
+/// `i` (the second gets −F), `c = n × F` (n from j towards i) and `h = δ⁺/2`; the torques are
+/// `−(r_i − h)·c` on i and `−(r_j − h)·c` on j (lever arms to the middle of the overlap lens).
+pub type PairOut = [f64; 7];
+
 /// Inputs of the force loop that are not particle arrays.
 pub struct ForceCtx<'a> {
     pub container: &'a Container,
@@ -46,11 +57,31 @@ pub struct ForceCtx<'a> {
     pub inv_r_min: f64,
 }
 
-/// Computes contact and wall forces into `p.force`/`p.torque` (overwritten).
+/// Particle arrays the pair kernel reads.
+#[derive(Clone, Copy)]
+pub struct PairInput<'a> {
+    pub pos: &'a [Vector],
+    pub vel: &'a [Vector],
+    pub omega: &'a [Vector],
+    pub radius: &'a [f64],
+}
+
+// ties go to the lower slot, so the report is thread-count independent
+fn pick(a: OverlapMax, b: OverlapMax) -> OverlapMax {
+    if b.ratio > a.ratio || (b.ratio == a.ratio && b.slot < a.slot) {
+        b
+    } else {
+        a
+    }
+}
+
+/// Computes contact and wall forces into `p.force`/`p.torque` (overwritten). `buf` is scratch
+/// (resized to the pair count).
 pub fn compute(
     p: &mut Particles,
     nl: &NeighbourList,
     ctx: &ForceCtx,
+    buf: &mut Vec<PairOut>,
     pool: Option<&rayon::ThreadPool>,
 ) -> OverlapMax {
     let Particles {
@@ -63,67 +94,102 @@ pub fn compute(
         inv_mass,
         ..
     } = p;
-    let (pos, vel, omega, radius, inv_mass) =
-        (&pos[..], &vel[..], &omega[..], &radius[..], &inv_mass[..]);
+    let inp = PairInput {
+        pos,
+        vel,
+        omega,
+        radius,
+    };
+    let (vel, radius, inv_mass) = (&vel[..], &radius[..], &inv_mass[..]);
+    buf.resize(nl.pairs(), [0.0; 7]);
     let kern = kernel();
-    let chunk = |(ch, (fc, tc)): (usize, (&mut [Vector], &mut [Vector]))| {
+    // pass 1: pairs. Worst overlap per chunk, reported at the lower slot i of the pair.
+    let pairs = |(ch, out): (usize, &mut [PairOut])| {
+        let (d, i) = kern(ch * PAIR_CHUNK, out, inp, nl, ctx);
+        OverlapMax {
+            ratio: d.max(0.0) * ctx.inv_r_min,
+            slot: i,
+        }
+    };
+    let w1 = match pool {
+        Some(pool) => pool.install(|| {
+            buf.par_chunks_mut(PAIR_CHUNK)
+                .enumerate()
+                .map(pairs)
+                .reduce(OverlapMax::default, pick)
+        }),
+        None => buf
+            .chunks_mut(PAIR_CHUNK)
+            .enumerate()
+            .map(pairs)
+            .fold(OverlapMax::default(), pick),
+    };
+    let buf = &buf[..];
+    // pass 2: gather per particle in a fixed order, walls, damping.
+    let gather = |(ch, (fc, tc)): (usize, (&mut [Vector], &mut [Vector]))| {
         let mut worst = OverlapMax::default();
         for (k, (fo, to)) in fc.iter_mut().zip(tc.iter_mut()).enumerate() {
             let i = ch * CHUNK + k;
-            let (f, t, ratio) = kern(i, pos, vel, omega, radius, nl, ctx);
-            let mut f = f;
+            let ri = radius[i];
+            let (mut f, mut t) = (Vector::ZERO, Vector::ZERO);
+            for q in &buf[nl.start[i] as usize..nl.start[i + 1] as usize] {
+                let a = ri - q[6];
+                f += Vector::new(q[0], q[1], q[2]);
+                t -= Vector::new(a * q[3], a * q[4], a * q[5]);
+            }
+            for &kk in &nl.rpairs[nl.rstart[i] as usize..nl.rstart[i + 1] as usize] {
+                let q = &buf[kk as usize];
+                let a = ri - q[6];
+                f -= Vector::new(q[0], q[1], q[2]);
+                t -= Vector::new(a * q[3], a * q[4], a * q[5]);
+            }
+            let (xi, vi, wi) = (inp.pos[i], vel[i], inp.omega[i]);
+            let mut wd = 0.0f64;
+            ctx.container.for_each_wall_contact(xi, ri, |_, delta, n| {
+                let (fw, tw) = wall_contact(delta, n, ri, vi, wi, &ctx.pw);
+                f += fw;
+                t += tw;
+                wd = wd.max(delta);
+            });
             if ctx.damping > 0.0 {
-                f -= ctx.damping / inv_mass[i] * vel[i];
+                f -= ctx.damping / inv_mass[i] * vi;
             }
             *fo = f;
             *to = t;
+            let ratio = wd * ctx.inv_r_min;
             if ratio > worst.ratio {
                 worst = OverlapMax { ratio, slot: i };
             }
         }
         worst
     };
-    // ties go to the lower slot, so the report is thread-count independent
-    let pick = |a: OverlapMax, b: OverlapMax| {
-        if b.ratio > a.ratio || (b.ratio == a.ratio && b.slot < a.slot) {
-            b
-        } else {
-            a
-        }
-    };
-    match pool {
+    let w2 = match pool {
         Some(pool) => pool.install(|| {
             force
                 .par_chunks_mut(CHUNK)
                 .zip(torque.par_chunks_mut(CHUNK))
                 .enumerate()
-                .map(chunk)
+                .map(gather)
                 .reduce(OverlapMax::default, pick)
         }),
         None => force
             .chunks_mut(CHUNK)
             .zip(torque.chunks_mut(CHUNK))
             .enumerate()
-            .map(chunk)
+            .map(gather)
             .fold(OverlapMax::default(), pick),
-    }
+    };
+    pick(w1, w2)
 }
 
-/// Lanes of the pair loop: four neighbours at a time, so that with AVX2 one vector
-/// instruction does the work of four (the per-pair math is ~100 flops with two sqrt and two
-/// divisions, and the scalar loop was instruction-throughput bound at ≈ 5e6 particle-steps/s).
+/// Lanes of the pair loop: four pairs at a time, so that with AVX2 one vector instruction
+/// does the work of four (the per-pair math is ~100 flops with two sqrt and two divisions).
 const W: usize = 4;
 
-/// Signature of the per-particle kernel (generic or AVX2 build of the same source).
-pub type Kernel = fn(
-    usize,
-    &[Vector],
-    &[Vector],
-    &[Vector],
-    &[f64],
-    &NeighbourList,
-    &ForceCtx,
-) -> (Vector, Vector, f64);
+/// Signature of the pair kernel (generic or AVX2 build of the same source): evaluates pairs
+/// `k0..k0 + out.len()` into `out`; returns the largest overlap and the slot i of its pair
+/// (first in pair order on ties).
+pub type Kernel = fn(usize, &mut [PairOut], PairInput, &NeighbourList, &ForceCtx) -> (f64, usize);
 
 /// The kernel for this CPU. Both builds execute the same IEEE operations in the same order
 /// (no fused multiply-add: Rust never contracts), so results are bitwise identical.
@@ -131,61 +197,55 @@ pub fn kernel() -> Kernel {
     #[cfg(target_arch = "x86_64")]
     {
         if std::arch::is_x86_feature_detected!("avx2") {
-            return |i, p, v, w, r, nl, c| {
+            return |k0, out, inp, nl, c| {
                 // SAFETY: AVX2 support was checked at run time just above.
-                unsafe { particle_force_avx2(i, p, v, w, r, nl, c) }
+                unsafe { pair_forces_avx2(k0, out, inp, nl, c) }
             };
         }
     }
-    particle_force
+    pair_forces
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-unsafe fn particle_force_avx2(
-    i: usize,
-    pos: &[Vector],
-    vel: &[Vector],
-    omega: &[Vector],
-    radius: &[f64],
+unsafe fn pair_forces_avx2(
+    k0: usize,
+    out: &mut [PairOut],
+    inp: PairInput,
     nl: &NeighbourList,
     ctx: &ForceCtx,
-) -> (Vector, Vector, f64) {
-    particle_force_body(i, pos, vel, omega, radius, nl, ctx)
+) -> (f64, usize) {
+    pair_forces_body(k0, out, inp, nl, ctx)
 }
 
-fn particle_force(
-    i: usize,
-    pos: &[Vector],
-    vel: &[Vector],
-    omega: &[Vector],
-    radius: &[f64],
+fn pair_forces(
+    k0: usize,
+    out: &mut [PairOut],
+    inp: PairInput,
     nl: &NeighbourList,
     ctx: &ForceCtx,
-) -> (Vector, Vector, f64) {
-    particle_force_body(i, pos, vel, omega, radius, nl, ctx)
+) -> (f64, usize) {
+    pair_forces_body(k0, out, inp, nl, ctx)
 }
 
-/// Force, torque and worst overlap ratio of particle `i`.
-///
-/// Neighbours are gathered four at a time into lane arrays and evaluated branch-free: a listed
-/// neighbour that does not touch (δ < 0; ~30 % of list entries) gives Fn = 0 and hence exactly
-/// zero force and torque, and padding lanes sit 1 m away with zero radius. Lane sums are added
-/// in lane order at the end: a fixed order, independent of the thread count.
+/// Pairs `k0..k0 + out.len()`, gathered four at a time into lane arrays and evaluated
+/// branch-free: a listed pair that does not touch (δ < 0) gives Fn = 0 and hence exactly zero
+/// force and `c`; padding lanes (past the end) pair slot 0 with itself through the far-away
+/// shift and are not stored.
 #[inline(always)]
-fn particle_force_body(
-    i: usize,
-    pos: &[Vector],
-    vel: &[Vector],
-    omega: &[Vector],
-    radius: &[f64],
+fn pair_forces_body(
+    k0: usize,
+    out: &mut [PairOut],
+    inp: PairInput,
     nl: &NeighbourList,
     ctx: &ForceCtx,
-) -> (Vector, Vector, f64) {
-    let xi = pos[i];
-    let vi = vel[i];
-    let wi = omega[i];
-    let ri = radius[i];
+) -> (f64, usize) {
+    let PairInput {
+        pos,
+        vel,
+        omega,
+        radius,
+    } = inp;
     let pp = &ctx.pp;
     let (k, gn, mu, v_reg) = (pp.k, pp.gn, pp.mu, pp.v_reg);
     let xg = if pp.x_gt > 0.0 {
@@ -193,41 +253,54 @@ fn particle_force_body(
     } else {
         f64::INFINITY
     };
-    let mut acc = [[0.0f64; W]; 6];
-    let mut worst = [f64::NEG_INFINITY; W];
-    let (a, b) = (nl.start[i] as usize, nl.start[i + 1] as usize);
-    // padding lanes: the particle itself, seen through the far-away shift (zero force)
-    let pad = i as u32 | (FAR_SHIFT << SLOT_BITS);
-    for chunk in nl.entries[a..b].chunks(W) {
+    let mut worst = (f64::NEG_INFINITY, 0usize);
+    let entries = &nl.entries[k0..k0 + out.len()];
+    let firsts = &nl.pair_i[k0..k0 + out.len()];
+    let pad = FAR_SHIFT << SLOT_BITS;
+    for ((ec, ic), oc) in entries
+        .chunks(W)
+        .zip(firsts.chunks(W))
+        .zip(out.chunks_mut(W))
+    {
         // (element-wise, not copy_from_slice: that became a memcpy call that spilled every
-        // accumulator register around it, 18 % of the kernel's time)
-        let e4: [u32; W] = std::array::from_fn(|l| chunk.get(l).copied().unwrap_or(pad));
+        // accumulator register around it)
+        let e4: [u32; W] = std::array::from_fn(|l| ec.get(l).copied().unwrap_or(pad));
+        let i: [usize; W] = std::array::from_fn(|l| ic.get(l).copied().unwrap_or(0) as usize);
         let j: [usize; W] = std::array::from_fn(|l| (e4[l] & SLOT_MASK) as usize);
         let sh: [Vector; W] = std::array::from_fn(|l| ctx.shifts[(e4[l] >> SLOT_BITS) as usize]);
+        let pi: [Vector; W] = std::array::from_fn(|l| pos[i[l]]);
         let pj: [Vector; W] = std::array::from_fn(|l| pos[j[l]]);
-        let vv: [Vector; W] = std::array::from_fn(|l| vel[j[l]]);
-        let ww: [Vector; W] = std::array::from_fn(|l| omega[j[l]]);
+        let vvi: [Vector; W] = std::array::from_fn(|l| vel[i[l]]);
+        let vvj: [Vector; W] = std::array::from_fn(|l| vel[j[l]]);
+        let wwi: [Vector; W] = std::array::from_fn(|l| omega[i[l]]);
+        let wwj: [Vector; W] = std::array::from_fn(|l| omega[j[l]]);
+        let ri: [f64; W] = std::array::from_fn(|l| radius[i[l]]);
         let rj: [f64; W] = std::array::from_fn(|l| radius[j[l]]);
         let d: [[f64; W]; 3] =
-            std::array::from_fn(|c| std::array::from_fn(|l| xi[c] - sh[l][c] - pj[l][c]));
-        let vj: [[f64; W]; 3] = std::array::from_fn(|c| std::array::from_fn(|l| vv[l][c]));
-        let wj: [[f64; W]; 3] = std::array::from_fn(|c| std::array::from_fn(|l| ww[l][c]));
+            std::array::from_fn(|c| std::array::from_fn(|l| pi[l][c] - sh[l][c] - pj[l][c]));
+        let vi: [[f64; W]; 3] = std::array::from_fn(|c| std::array::from_fn(|l| vvi[l][c]));
+        let vj: [[f64; W]; 3] = std::array::from_fn(|c| std::array::from_fn(|l| vvj[l][c]));
+        let wi: [[f64; W]; 3] = std::array::from_fn(|c| std::array::from_fn(|l| wwi[l][c]));
+        let wj: [[f64; W]; 3] = std::array::from_fn(|c| std::array::from_fn(|l| wwj[l][c]));
+        let mut res = [[0.0f64; 7]; W];
+        let mut delta = [0.0f64; W];
         for l in 0..W {
             let (dx, dy, dz) = (d[0][l], d[1][l], d[2][l]);
             let dist = (dx * dx + dy * dy + dz * dz).sqrt();
             let inv = 1.0 / dist;
             let (nx, ny, nz) = (dx * inv, dy * inv, dz * inv); // from j towards i
-            let delta = ri + rj[l] - dist;
-            let dp = delta.max(0.0);
-            let ai = ri - 0.5 * dp;
-            let aj = rj[l] - 0.5 * dp;
+            delta[l] = ri[l] + rj[l] - dist;
+            let dp = delta[l].max(0.0);
+            let h = 0.5 * dp;
+            let ai = ri[l] - h;
+            let aj = rj[l] - h;
             // contact-point velocity of i minus that of j: vi − vj − (ai ωi + aj ωj) × n
-            let sx = ai * wi.x + aj * wj[0][l];
-            let sy = ai * wi.y + aj * wj[1][l];
-            let sz = ai * wi.z + aj * wj[2][l];
-            let vx = vi.x - vj[0][l] - (sy * nz - sz * ny);
-            let vy = vi.y - vj[1][l] - (sz * nx - sx * nz);
-            let vz = vi.z - vj[2][l] - (sx * ny - sy * nx);
+            let sx = ai * wi[0][l] + aj * wj[0][l];
+            let sy = ai * wi[1][l] + aj * wj[1][l];
+            let sz = ai * wi[2][l] + aj * wj[2][l];
+            let vx = vi[0][l] - vj[0][l] - (sy * nz - sz * ny);
+            let vy = vi[1][l] - vj[1][l] - (sz * nx - sx * nz);
+            let vz = vi[2][l] - vj[2][l] - (sx * ny - sy * nx);
             let vn = vx * nx + vy * ny + vz * nz;
             let (tx, ty, tz) = (vx - vn * nx, vy - vn * ny, vz - vn * nz);
             let vt2 = tx * tx + ty * ty + tz * tz;
@@ -235,27 +308,24 @@ fn particle_force_body(
             let fnm = (sq * (k * dp - gn * vn)).max(0.0);
             let c = (mu * fnm / vt2.sqrt().max(v_reg)).min(xg * sq);
             let (fx, fy, fz) = (-c * tx, -c * ty, -c * tz);
-            acc[0][l] += fnm * nx + fx;
-            acc[1][l] += fnm * ny + fy;
-            acc[2][l] += fnm * nz + fz;
-            // torque −ai n × Ft
-            acc[3][l] -= ai * (ny * fz - nz * fy);
-            acc[4][l] -= ai * (nz * fx - nx * fz);
-            acc[5][l] -= ai * (nx * fy - ny * fx);
-            worst[l] = worst[l].max(delta);
+            res[l] = [
+                fnm * nx + fx,
+                fnm * ny + fy,
+                fnm * nz + fz,
+                ny * fz - nz * fy,
+                nz * fx - nx * fz,
+                nx * fy - ny * fx,
+                h,
+            ];
+        }
+        for (l, o) in oc.iter_mut().enumerate() {
+            *o = res[l];
+            if delta[l] > worst.0 {
+                worst = (delta[l], i[l]);
+            }
         }
     }
-    let sum = |a: &[f64; W]| (a[0] + a[1]) + (a[2] + a[3]);
-    let mut f = Vector::new(sum(&acc[0]), sum(&acc[1]), sum(&acc[2]));
-    let mut t = Vector::new(sum(&acc[3]), sum(&acc[4]), sum(&acc[5]));
-    let mut worst = worst.iter().cloned().fold(0.0f64, f64::max);
-    ctx.container.for_each_wall_contact(xi, ri, |_, delta, n| {
-        let (fw, tw) = wall_contact(delta, n, ri, vi, wi, &ctx.pw);
-        f += fw;
-        t += tw;
-        worst = worst.max(delta);
-    });
-    (f, t, worst * ctx.inv_r_min)
+    worst
 }
 
 /// Total force each wall exerts on the particles (floor, x−, x+, y−, y+), summed serially in
@@ -299,12 +369,22 @@ mod tests {
             inv_r_min: 1.0 / 0.003,
         };
         let nl = w.neighbour_list();
+        let inp = PairInput {
+            pos: &p.pos,
+            vel: &p.vel,
+            omega: &p.omega,
+            radius: &p.radius,
+        };
         let fast = kernel();
-        for i in 0..p.len() {
-            let a = fast(i, &p.pos, &p.vel, &p.omega, &p.radius, nl, &ctx);
-            let b = particle_force(i, &p.pos, &p.vel, &p.omega, &p.radius, nl, &ctx);
-            assert!(a.0.to_array().map(f64::to_bits) == b.0.to_array().map(f64::to_bits));
-            assert!(a.1.to_array().map(f64::to_bits) == b.1.to_array().map(f64::to_bits));
+        let mut a = vec![[0.0; 7]; nl.pairs()];
+        let mut b = a.clone();
+        let wa = fast(0, &mut a, inp, nl, &ctx);
+        let wb = pair_forces(0, &mut b, inp, nl, &ctx);
+        assert_eq!(wa.0.to_bits(), wb.0.to_bits());
+        assert_eq!(wa.1, wb.1);
+        for (x, y) in a.iter().zip(&b) {
+            assert!(x.map(f64::to_bits) == y.map(f64::to_bits));
         }
+        assert!(a.iter().filter(|q| q[0] != 0.0).count() > nl.pairs() / 2);
     }
 }

@@ -1,10 +1,13 @@
 //! Neighbour search: a uniform grid (cell ≥ largest diameter + skin) used at rebuilds to sort
 //! particles by cell (memory locality) and to build full Verlet lists with a skin.
 //!
-//! Lists are *full* (each pair appears in both particles' lists) so that the force loop can
-//! gather per particle with no atomics and a fixed summation order: results are bitwise
-//! independent of the thread count. An entry packs the neighbour slot in the low 28 bits and
-//! the periodic image shift (0..9, see [`Container::shifts`]) in the high 4 bits.
+//! Lists are *half* lists (each pair once, in the list of its lower slot `i`, with `j > i`):
+//! the force loop evaluates every pair once into a pair buffer (Newton's third law) and then
+//! gathers per particle in a fixed order, its own pairs (+) then the pairs where it is the
+//! second partner (−, the reverse list [`NeighbourList::rstart`]/[`NeighbourList::rpairs`],
+//! ascending pair index). No atomics, and results are bitwise independent of the thread count.
+//! An entry packs the neighbour slot in the low 28 bits and the periodic image shift (0..9, see
+//! [`Container::shifts`]) in the high 4 bits.
 
 use super::container::Container;
 use crate::error::{Error, Result};
@@ -102,15 +105,23 @@ pub fn cell_order(grid: &Grid, pos: &[Vector]) -> Vec<u32> {
     perm
 }
 
-/// Full Verlet lists in CSR form.
+/// Half Verlet lists in CSR form, with the first partner of every pair and the reverse lists.
 #[derive(Clone, Debug, Default)]
 pub struct NeighbourList {
+    /// Pairs of slot `i` are `entries[start[i]..start[i + 1]]` (all with `j > i`).
     pub start: Vec<u32>,
     pub entries: Vec<u32>,
+    /// `pair_i[k]`: the first partner `i` of pair `k`.
+    pub pair_i: Vec<u32>,
+    /// Pairs in which slot `j` is the second partner: `rpairs[rstart[j]..rstart[j + 1]]`,
+    /// ascending pair index.
+    pub rstart: Vec<u32>,
+    pub rpairs: Vec<u32>,
 }
 
 impl NeighbourList {
-    /// Builds lists of all pairs closer than `r_i + r_j + skin` (surface gap < skin).
+    /// Builds lists of all pairs closer than `r_i + r_j + skin` (surface gap < skin), each
+    /// pair once (in the list of its lower slot).
     /// Particles must already be sorted by `grid` cells (see [`cell_order`]).
     pub fn build(
         grid: &Grid,
@@ -164,7 +175,7 @@ impl NeighbourList {
                             let (a, b) = (cell_start[cell], cell_start[cell + 1]);
                             for j in a..b {
                                 let ju = j as usize;
-                                if ju == i {
+                                if ju <= i {
                                     continue;
                                 }
                                 let cut = ri + radius[ju];
@@ -197,11 +208,48 @@ impl NeighbourList {
             }
             entries.extend_from_slice(&list);
         }
-        NeighbourList { start, entries }
+        let mut pair_i = Vec::with_capacity(total);
+        for i in 0..n {
+            pair_i.extend(std::iter::repeat_n(
+                i as u32,
+                (start[i + 1] - start[i]) as usize,
+            ));
+        }
+        // reverse lists: counting sort of the pairs by second partner (stable: ascending k)
+        let mut rstart = vec![0u32; n + 1];
+        for &e in &entries {
+            rstart[(e & SLOT_MASK) as usize + 1] += 1;
+        }
+        for k in 1..rstart.len() {
+            rstart[k] += rstart[k - 1];
+        }
+        let mut fill = rstart.clone();
+        let mut rpairs = vec![0u32; total];
+        for (k, &e) in entries.iter().enumerate() {
+            let j = (e & SLOT_MASK) as usize;
+            rpairs[fill[j] as usize] = k as u32;
+            fill[j] += 1;
+        }
+        NeighbourList {
+            start,
+            entries,
+            pair_i,
+            rstart,
+            rpairs,
+        }
+    }
+
+    /// Number of pairs (each counted once).
+    pub fn pairs(&self) -> usize {
+        self.entries.len()
     }
 
     pub fn bytes(&self) -> usize {
-        4 * (self.start.len() + self.entries.len())
+        4 * (self.start.len()
+            + self.entries.len()
+            + self.pair_i.len()
+            + self.rstart.len()
+            + self.rpairs.len())
     }
 }
 

@@ -1,5 +1,5 @@
 //! Discrete element model of a granular bed: Hertz–Coulomb spheres (the seed paper's law,
-//! [`contact`]) in a box with a floor and walls or periodic sides ([`container`]), full Verlet
+//! [`contact`]) in a box with a floor and walls or periodic sides ([`container`]), half Verlet
 //! lists on a uniform grid ([`grid`]), velocity Verlet ([`integrate`]), a stability watchdog
 //! ([`watchdog`]), bed building and files ([`bed`], [`lammps`]), VTK output ([`vtk`]) and a
 //! throughput benchmark ([`bench`]).
@@ -75,6 +75,8 @@ pub struct DemWorld {
     cfg: DemConfig,
     p: Particles,
     nl: NeighbourList,
+    /// Per-pair force scratch of the force loop (one entry per list pair).
+    pair_buf: Vec<forces::PairOut>,
     grid: Grid,
     cell_start: Vec<u32>,
     x_ref: Vec<Vector>,
@@ -139,6 +141,7 @@ impl DemWorld {
             cfg,
             p,
             nl: NeighbourList::default(),
+            pair_buf: Vec::new(),
             grid: Grid {
                 n: [1; 3],
                 cell: [1.0; 3],
@@ -228,7 +231,13 @@ impl DemWorld {
     /// Contact and wall forces at the drifted positions (overwrites external forces).
     pub fn compute_forces(&mut self) -> Result<()> {
         let ctx = ctx_of(&self.cfg, self.r_min);
-        let worst = forces::compute(&mut self.p, &self.nl, &ctx, self.pool.as_ref());
+        let worst = forces::compute(
+            &mut self.p,
+            &self.nl,
+            &ctx,
+            &mut self.pair_buf,
+            self.pool.as_ref(),
+        );
         self.last_overlap = worst;
         if worst.ratio.is_nan() || worst.ratio > self.cfg.watchdog.max_overlap {
             return Err(watchdog::overlap(
@@ -392,15 +401,18 @@ impl DemWorld {
     pub fn bytes_per_particle(&self) -> f64 {
         let n = self.p.len() as f64;
         (Particles::bytes_per_particle() + std::mem::size_of::<Vector>()) as f64
-            + (self.nl.bytes() + 4 * self.cell_start.len()) as f64 / n
+            + (self.nl.bytes()
+                + std::mem::size_of::<forces::PairOut>() * self.pair_buf.capacity()
+                + 4 * self.cell_start.len()) as f64
+                / n
     }
     /// The current Verlet lists (slot indices).
     pub fn neighbour_list(&self) -> &NeighbourList {
         &self.nl
     }
-    /// Mean Verlet-list length per particle.
+    /// Mean Verlet-list length per particle (neighbours of a particle, as in a full list).
     pub fn mean_neighbours(&self) -> f64 {
-        self.nl.entries.len() as f64 / self.p.len() as f64
+        2.0 * self.nl.pairs() as f64 / self.p.len() as f64
     }
 }
 
