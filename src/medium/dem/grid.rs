@@ -1,5 +1,5 @@
 //! Neighbour search: a uniform grid (cell ≥ largest diameter + skin) used at rebuilds to sort
-//! particles by cell (memory locality) and to build full Verlet lists with a skin.
+//! particles by cell (memory locality) and to build half Verlet lists with a skin.
 //!
 //! Lists are *half* lists (each pair once, in the list of its lower slot `i`, with `j > i`):
 //! the force loop evaluates every pair once into a pair buffer (Newton's third law) and then
