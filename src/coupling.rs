@@ -19,6 +19,12 @@
 //! collinear, so the coupling conserves linear and angular momentum exactly.
 //!
 //! Deterministic: links, shapes in their order; candidates of each shape sorted by particle id.
+//!
+//! Tunnelling watch: every candidate sphere's speed relative to the link's material point at
+//! its centre, times dt, is compared with the shape's thinnest dimension
+//! ([`thinnest_dimension`]); the worst ratio, and any sphere whose centre is inside a shape
+//! (δ > r), go into [`CouplingStats::tunnel`], and the DEM medium stops the run when the ratio
+//! exceeds the watchdog's `max_tunnel_fraction` (see `dem::watchdog`).
 
 use crate::math::{Pose, Vector};
 use crate::medium::dem::{hertz_coulomb_force, DemWorld, PairParams, ParticleView};
@@ -35,6 +41,60 @@ pub struct CouplingStats {
     pub max_overlap_ratio: f64,
     /// Sum of the forces on the particles (= −sum of the link forces).
     pub force_on_particles: Vector,
+    /// The worst tunnelling candidate of the pass (a centre inside a shape first, else the
+    /// largest relative step / thinnest dimension).
+    pub tunnel: Option<TunnelCandidate>,
+}
+
+/// A sphere near a link shape, moving fast relative to it or inside it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TunnelCandidate {
+    pub id: u32,
+    pub pos: Vector,
+    /// Index of the link.
+    pub link: usize,
+    /// Thinnest dimension of the shape (m).
+    pub thinnest: f64,
+    /// Speed of the sphere relative to the link's material point at its centre (m/s).
+    pub rel_speed: f64,
+    /// `rel_speed · dt / thinnest`.
+    pub ratio: f64,
+    /// The sphere's centre is inside the shape (δ > r).
+    pub inside: bool,
+}
+
+impl TunnelCandidate {
+    fn worse_than(&self, o: &TunnelCandidate) -> bool {
+        (self.inside, self.ratio) > (o.inside, o.ratio)
+    }
+}
+
+/// The smallest extent of `shape` (m): 2·min half extent of a box, the diameter of a sphere
+/// or capsule, min(diameter, length) of a cylinder, the smallest over a compound's parts; for
+/// any other shape (convex meshes) the smallest side of its local AABB, an upper bound that is
+/// exact for a box-like hull.
+pub fn thinnest_dimension(shape: &dyn Shape) -> f64 {
+    if let Some(c) = shape.as_compound() {
+        return c
+            .shapes()
+            .iter()
+            .map(|(_, s)| thinnest_dimension(s.as_ref()))
+            .fold(f64::INFINITY, f64::min);
+    }
+    if let Some(b) = shape.as_cuboid() {
+        return 2.0 * b.half_extents.min_element();
+    }
+    if let Some(b) = shape.as_ball() {
+        return 2.0 * b.radius;
+    }
+    if let Some(c) = shape.as_capsule() {
+        return 2.0 * c.radius;
+    }
+    if let Some(c) = shape.as_cylinder() {
+        return 2.0 * c.radius.min(c.half_height);
+    }
+    let a = shape.compute_local_aabb();
+    (a.maxs - a.mins).min_element()
 }
 
 /// One body–sphere contact.
@@ -84,6 +144,8 @@ pub fn contact_force(
 #[derive(Default)]
 pub struct Coupler {
     candidates: Vec<ParticleView>,
+    /// Thinnest dimension of each link's shapes (filled on the first pass).
+    thinnest: Vec<Vec<f64>>,
 }
 
 impl Coupler {
@@ -98,8 +160,23 @@ impl Coupler {
         out: &mut [Wrench],
     ) -> CouplingStats {
         let mut stats = CouplingStats::default();
-        for ((link, ls), wrench) in links.iter().zip(shapes).zip(out.iter_mut()) {
-            for (local, shape) in &ls.shapes {
+        if self.thinnest.len() != shapes.len() {
+            self.thinnest = shapes
+                .iter()
+                .map(|ls| {
+                    let dims = ls
+                        .shapes
+                        .iter()
+                        .map(|(_, s)| thinnest_dimension(s.as_ref()));
+                    dims.collect()
+                })
+                .collect();
+        }
+        let dt = world.dt();
+        let links_shapes = links.iter().zip(shapes).zip(out.iter_mut());
+        for (li, ((link, ls), wrench)) in links_shapes.enumerate() {
+            for (si, (local, shape)) in ls.shapes.iter().enumerate() {
+                let thinnest = self.thinnest[li][si];
                 let pose = link.pose * *local;
                 let aabb = shape.compute_aabb(&pose);
                 self.candidates.clear();
@@ -107,8 +184,21 @@ impl Coupler {
                 world.for_each_in_aabb(aabb.mins, aabb.maxs, |p| cands.push(p));
                 self.candidates.sort_unstable_by_key(|p| p.id);
                 for p in &self.candidates {
-                    let Some(c) = body_sphere_contact(&pose, shape.as_ref(), p.pos, p.radius)
-                    else {
+                    let rel_speed = (p.vel - link.point_velocity(p.pos)).length();
+                    let contact = body_sphere_contact(&pose, shape.as_ref(), p.pos, p.radius);
+                    let cand = TunnelCandidate {
+                        id: p.id,
+                        pos: p.pos,
+                        link: li,
+                        thinnest,
+                        rel_speed,
+                        ratio: rel_speed * dt / thinnest,
+                        inside: contact.is_some_and(|c| c.delta > p.radius),
+                    };
+                    if stats.tunnel.is_none_or(|t| cand.worse_than(&t)) {
+                        stats.tunnel = Some(cand);
+                    }
+                    let Some(c) = contact else {
                         continue;
                     };
                     let f = contact_force(&c, p, link, law);

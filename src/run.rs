@@ -38,6 +38,8 @@ pub fn run_scene(scene: &LoadedScene, out_dir: &Path, opts: &RunOptions) -> Resu
         body_length_m,
         joint_amplitude_rad,
         warnings,
+        robot_hash,
+        bed_hash,
     } = setup::build_with(
         scene,
         &setup::BuildOptions {
@@ -49,6 +51,8 @@ pub fn run_scene(scene: &LoadedScene, out_dir: &Path, opts: &RunOptions) -> Resu
         sandswim_version: env!("CARGO_PKG_VERSION").into(),
         scene: scene.source.clone(),
         scene_hash: scene.hash(),
+        robot_hash,
+        bed_hash,
         overrides: scene.overrides.clone(),
         robot: sim.model.name.clone(),
         medium: s.medium.kind().into(),

@@ -36,6 +36,10 @@ pub struct Setup {
     pub warnings: Vec<String>,
     /// The joint amplitude the controller uses (rad), for the summary.
     pub joint_amplitude_rad: Option<f64>,
+    /// Hash of the URDF text (see [`robot_hash`]).
+    pub robot_hash: String,
+    /// Hash of the bed file's bytes (see [`load_dem_bed_hashed`]); `None` without a bed.
+    pub bed_hash: Option<String>,
 }
 
 /// Loads the scene's robot (a file relative to the scene, or `builtin:NAME`).
@@ -165,6 +169,13 @@ pub fn dem_root_position(bed: &Bed, position_m: [f64; 3], burial_depth_m: f64) -
 /// The bed of a DEM scene: the saved file `bed`, or `bed_spec` built and cached as
 /// `<spec stem>.bed` next to the spec (reused while `Bed::check_matches` accepts it).
 pub fn load_dem_bed(scene: &LoadedScene) -> Result<Option<Bed>> {
+    Ok(load_dem_bed_hashed(scene)?.map(|(b, _)| b))
+}
+
+/// [`load_dem_bed`] with the hash (`output::hash_hex`) of the bed file's bytes as read (a
+/// `.bed` or LAMMPS file, or the spec's cache; for a bed poured on this run, the bytes it is
+/// saved as, which for `builtin:` specs are never written), before any `bed_replicate`.
+pub fn load_dem_bed_hashed(scene: &LoadedScene) -> Result<Option<(Bed, String)>> {
     let MediumSection::Dem {
         bed,
         bed_spec,
@@ -181,7 +192,9 @@ pub fn load_dem_bed(scene: &LoadedScene) -> Result<Option<Bed>> {
         (Some(spec_ref), _) if spec_ref.starts_with("builtin:") => {
             // Built-in beds are small: built on every run, never cached (no place to keep it).
             let spec = BedSpec::from_toml(builtin::bed_spec(&spec_ref[8..])?, spec_ref)?;
-            pour(&spec, spec_ref, *threads)?
+            let b = pour(&spec, spec_ref, *threads)?;
+            let hash = crate::output::hash_hex(&b.to_bytes());
+            (b, hash)
         }
         (Some(spec_path), _) => {
             let spec_path = scene.resolve(spec_path);
@@ -195,22 +208,27 @@ pub fn load_dem_bed(scene: &LoadedScene) -> Result<Option<Bed>> {
             )))
         }
     };
+    let (loaded, hash) = loaded;
     let [rx, ry] = *bed_replicate;
     if (rx, ry) == (1, 1) {
-        Ok(Some(loaded))
+        Ok(Some((loaded, hash)))
     } else {
-        loaded.replicate(rx, ry).map(Some)
+        Ok(Some((loaded.replicate(rx, ry)?, hash)))
     }
 }
 
-/// A `.bed` file, or a LAMMPS `write_data` file (periodic in x and y) by its extension.
-fn read_bed_file(path: &Path) -> Result<Bed> {
+/// A `.bed` file, or a LAMMPS `write_data` file (periodic in x and y) by its extension, and
+/// the hash of its bytes.
+fn read_bed_file(path: &Path) -> Result<(Bed, String)> {
     let name = path.to_string_lossy();
-    if name.ends_with(".data") || name.ends_with(".data.gz") {
-        crate::medium::dem::lammps::read_lammps_bed(path, [true, true])
+    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    let hash = crate::output::hash_hex(&bytes);
+    let bed = if name.ends_with(".data") || name.ends_with(".data.gz") {
+        crate::medium::dem::lammps::read_lammps_bytes(&bytes, [true, true], &name)?
     } else {
-        Bed::load(path)
-    }
+        Bed::from_bytes(&bytes, &name)?
+    };
+    Ok((bed, hash))
 }
 
 /// The bed of `spec`: reused from `keep_at` (refused if it does not match) or from the cache
@@ -220,14 +238,14 @@ fn build_or_reuse(
     spec_path: &Path,
     keep_at: Option<&Path>,
     threads: usize,
-) -> Result<Bed> {
+) -> Result<(Bed, String)> {
     let cache = keep_at
         .map(Path::to_path_buf)
         .unwrap_or_else(|| spec_path.with_extension("bed"));
     if cache.exists() {
-        let b = Bed::load(&cache)?;
+        let (b, hash) = read_bed_file(&cache)?;
         match (b.check_matches(spec, &cache.display().to_string()), keep_at) {
-            (Ok(()), _) => return Ok(b),
+            (Ok(()), _) => return Ok((b, hash)),
             // A bed the user named must match: say what differs rather than overwrite it.
             (Err(e), Some(_)) => return Err(e),
             (Err(_), None) => eprintln!(
@@ -238,8 +256,9 @@ fn build_or_reuse(
         }
     }
     let b = pour(spec, &spec_path.display().to_string(), threads)?;
-    b.save(&cache)?;
-    Ok(b)
+    let bytes = b.to_bytes();
+    crate::output::write_atomic(&cache, &bytes)?;
+    Ok((b, crate::output::hash_hex(&bytes)))
 }
 
 /// Pours and settles the bed of `spec`, reporting progress every 10 s of wall time.
@@ -329,7 +348,11 @@ pub fn build(scene: &LoadedScene) -> Result<Setup> {
 /// Builds the simulation a scene describes, with `opts`.
 pub fn build_with(scene: &LoadedScene, opts: &BuildOptions) -> Result<Setup> {
     let model = load_robot(scene)?;
-    let bed = load_dem_bed(scene)?;
+    let robot_hash = robot_hash(scene)?;
+    let (bed, bed_hash) = match load_dem_bed_hashed(scene)? {
+        Some((b, h)) => (Some(b), Some(h)),
+        None => (None, None),
+    };
     let s = &scene.scene;
     let g = s.gravity_m_s2;
     let mut robot = RobotBody::build(
@@ -441,6 +464,12 @@ pub fn build_with(scene: &LoadedScene, opts: &BuildOptions) -> Result<Setup> {
         }
     }
     let medium = medium(scene, bed.as_ref(), &robot)?;
+    if let (Some(bed), MediumSection::Dem { threads, .. }) = (bed.as_ref(), &s.medium) {
+        if let Some(w) = dem_cost_warning(bed, medium.particle_count(), scene, *threads) {
+            eprintln!("warning: {w}");
+            warnings.push(w);
+        }
+    }
     drop(bed);
     let sim = Simulation::new(model, robot, servos, controller, medium)?;
     Ok(Setup {
@@ -449,7 +478,54 @@ pub fn build_with(scene: &LoadedScene, opts: &BuildOptions) -> Result<Setup> {
         body_length_m,
         joint_amplitude_rad: amplitude,
         warnings,
+        robot_hash,
+        bed_hash,
     })
+}
+
+/// Hash (`output::hash_hex`) of the robot's URDF text (a file, or a built-in robot's text);
+/// meshes it names are not included.
+pub fn robot_hash(scene: &LoadedScene) -> Result<String> {
+    let urdf_ref = &scene.scene.robot.urdf;
+    if let Some(name) = urdf_ref.strip_prefix("builtin:") {
+        return Ok(crate::output::hash_hex(builtin::robot(name)?.as_bytes()));
+    }
+    let path = scene.resolve(urdf_ref);
+    let bytes = std::fs::read(&path).map_err(|e| Error::io(&path, e))?;
+    Ok(crate::output::hash_hex(&bytes))
+}
+
+/// The pre-run cost warning of a DEM scene with `particles` grains (see
+/// `dem::watchdog::cost_warning`), or `None` when it is estimated under an hour.
+pub fn dem_cost_warning(
+    bed: &Bed,
+    particles: usize,
+    scene: &LoadedScene,
+    threads: usize,
+) -> Option<String> {
+    use crate::medium::dem::watchdog::{cost_warning, CostEstimate};
+    let t = &scene.scene.time;
+    let steps = (t.duration_s / t.dt_s).round() as u64;
+    let est = CostEstimate::new(particles, steps, threads);
+    let spec = bed.spec();
+    let m_min = bed
+        .states
+        .iter()
+        .map(|s| s.density * 4.0 / 3.0 * std::f64::consts::PI * s.radius.powi(3))
+        .fold(f64::INFINITY, f64::min);
+    let info = crate::medium::dem::DtInfo::new(
+        m_min,
+        spec.contact.k,
+        crate::medium::dem::WatchdogParams::default().v_char,
+    );
+    cost_warning(
+        &est,
+        particles,
+        t.duration_s,
+        t.dt_s,
+        info.default_dt,
+        threads,
+    )
 }
 
 /// Grain diameters of granular medium between the robot and a wall (or its periodic image)

@@ -1,7 +1,9 @@
 //! Frames for ParaView: every `1/frames_hz` of simulated time, the robot's shapes
 //! (`robot_NNNNNN.vtp`) and the medium's particles (`particles_NNNNNN.vtp`, when it has any)
 //! in `DIR/frames/`, with collection files `robot.pvd` and `particles.pvd` that list them with
-//! their times (rewritten after every frame, so they are valid while the run goes on).
+//! their times (rewritten after every frame, so they are valid while the run goes on). Every
+//! file is written atomically (`output::write_atomic`), and a frame is listed only once it is
+//! complete.
 
 use super::vtk_robot::robot_frame;
 use super::write_atomic;
@@ -39,10 +41,10 @@ impl FrameWriter {
         let k = self.written.len();
         let robot = robot_frame(sim.links(), sim.link_shapes());
         let path = self.dir.join(format!("robot_{k:06}.vtp"));
-        std::fs::write(&path, robot).map_err(|e| Error::io(&path, e))?;
+        write_atomic(&path, robot.as_bytes())?;
         if let Some(doc) = sim.medium().particle_frame() {
             let path = self.dir.join(format!("particles_{k:06}.vtp"));
-            std::fs::write(&path, doc).map_err(|e| Error::io(&path, e))?;
+            write_atomic(&path, doc.as_bytes())?;
             self.particles = true;
         }
         self.written.push(sim.time());

@@ -1,6 +1,8 @@
 //! What a run writes: `summary.json` (atomically replaced, valid at every instant),
-//! `timeseries.csv` (whole rows, one write each, so a crash leaves a valid prefix) and the
-//! midline top view (`midline.svg`/`.png`, drawn at the end; a plotting error only warns).
+//! `timeseries.csv` (whole rows, one write each, so a crash leaves a valid prefix), the
+//! midline top view (`midline.svg`/`.png`, drawn at the end into a temporary file renamed when
+//! complete; a plotting error only warns) and frames (each file atomic). Every other file
+//! sandswim writes (bed files, sweep tables) goes through [`write_atomic`] too.
 
 pub mod frames;
 pub mod midline;
@@ -12,6 +14,16 @@ pub mod vtk_robot;
 use crate::error::{Error, Result};
 use std::io::Write;
 use std::path::Path;
+
+/// FNV-1a (64 bit) of `bytes` as 16 hex digits: identifies an input file in the summary (not
+/// a cryptographic hash; the scene hash is the same function).
+pub fn hash_hex(bytes: &[u8]) -> String {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for &b in bytes {
+        h = (h ^ b as u64).wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    format!("{h:016x}")
+}
 
 /// Writes `bytes` to `path` atomically: a temporary file in the same directory, flushed and
 /// synced, then renamed over the target.

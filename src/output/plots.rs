@@ -39,14 +39,14 @@ pub struct SweepPlot {
 /// Writes `sweep.svg` and `sweep.png` into `out_dir` (warns on failure).
 pub fn sweep(plot: &SweepPlot, out_dir: &Path) {
     let svg = out_dir.join("sweep.svg");
-    guarded(&svg, || {
-        let root = SVGBackend::new(&svg, SIZE).into_drawing_area();
+    guarded(&svg, |tmp| {
+        let root = SVGBackend::new(tmp, SIZE).into_drawing_area();
         draw_sweep(&root, plot, true)?;
         root.present().map_err(|e| e.to_string())
     });
     let png = out_dir.join("sweep.png");
-    guarded(&png, || {
-        let root = BitMapBackend::new(&png, SIZE).into_drawing_area();
+    guarded(&png, |tmp| {
+        let root = BitMapBackend::new(tmp, SIZE).into_drawing_area();
         draw_sweep(&root, plot, false)?;
         root.present().map_err(|e| e.to_string())
     });
@@ -58,26 +58,35 @@ pub fn midline(m: &MidlineRecorder, out_dir: &Path) {
         return;
     }
     let svg = out_dir.join("midline.svg");
-    guarded(&svg, || {
-        let root = SVGBackend::new(&svg, SIZE).into_drawing_area();
+    guarded(&svg, |tmp| {
+        let root = SVGBackend::new(tmp, SIZE).into_drawing_area();
         draw_midline(&root, m, true)?;
         root.present().map_err(|e| e.to_string())
     });
     let png = out_dir.join("midline.png");
-    guarded(&png, || {
-        let root = BitMapBackend::new(&png, SIZE).into_drawing_area();
+    guarded(&png, |tmp| {
+        let root = BitMapBackend::new(tmp, SIZE).into_drawing_area();
         draw_midline(&root, m, false)?;
         root.present().map_err(|e| e.to_string())
     });
 }
 
 /// Runs a drawing closure, turning an error or a panic into a warning.
-fn guarded(path: &Path, f: impl FnOnce() -> Result<(), String>) {
-    match std::panic::catch_unwind(std::panic::AssertUnwindSafe(f)) {
+/// The drawing goes to `f`'s argument, a temporary `.NAME` beside `path` (same extension, which
+/// picks the PNG encoder), renamed over `path` when complete: a plot is whole or absent.
+fn guarded(path: &Path, f: impl FnOnce(&Path) -> Result<(), String>) {
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy())
+        .unwrap_or_default();
+    let tmp = path.with_file_name(format!(".{name}"));
+    let draw = || f(&tmp).and_then(|()| std::fs::rename(&tmp, path).map_err(|e| e.to_string()));
+    match std::panic::catch_unwind(std::panic::AssertUnwindSafe(draw)) {
         Ok(Ok(())) => {}
         Ok(Err(e)) => eprintln!("warning: could not draw {}: {e}", path.display()),
         Err(_) => eprintln!("warning: drawing {} panicked; skipped", path.display()),
     }
+    let _ = std::fs::remove_file(&tmp); // left only by a failed drawing
 }
 
 /// A text style plotters skips drawing (alpha 0), for the font-less PNGs.

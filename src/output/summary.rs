@@ -9,6 +9,10 @@ pub struct Summary {
     pub sandswim_version: String,
     pub scene: String,
     pub scene_hash: String,
+    /// Hash of the robot's URDF text.
+    pub robot_hash: String,
+    /// Hash of the bed file's bytes (null without a bed).
+    pub bed_hash: Option<String>,
     pub overrides: Vec<String>,
     pub robot: String,
     pub medium: String,

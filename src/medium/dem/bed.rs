@@ -388,8 +388,11 @@ pub fn packing(c: &Container, states: &[ParticleState]) -> (f64, f64) {
         return (0.0, 0.0);
     }
     let d = 2.0 * states.iter().map(|s| s.radius).sum::<f64>() / states.len() as f64;
-    let nx = ((c.size[0] / (2.0 * d)).floor() as usize).max(1);
-    let ny = ((c.size[1] / (2.0 * d)).floor() as usize).max(1);
+    // At most MAX_COLUMNS² columns: a box absurdly wide for its grains (a corrupt input) must
+    // not allocate without bound; real beds have ≲ 100 columns a side.
+    const MAX_COLUMNS: usize = 4096;
+    let nx = ((c.size[0] / (2.0 * d)).floor() as usize).clamp(1, MAX_COLUMNS);
+    let ny = ((c.size[1] / (2.0 * d)).floor() as usize).clamp(1, MAX_COLUMNS);
     let mut top = vec![f64::NEG_INFINITY; nx * ny];
     for s in states {
         let i = ((s.pos.x.rem_euclid(c.size[0]) / c.size[0] * nx as f64) as usize).min(nx - 1);

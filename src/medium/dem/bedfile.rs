@@ -3,10 +3,12 @@
 //! Format (little-endian): magic `SSWDEMBD`, u32 format version, u32 zero, u64 header
 //! length, header (JSON: version, spec, packing fraction, surface height, source), u64 particle
 //! count, 11 f64 per particle (pos, vel, ω, radius, density) in id order, u64 FNV-1a checksum
-//! of all preceding bytes. Every length is checked against the file size before allocating.
+//! of all preceding bytes. Every length is checked against the file size before allocating;
+//! particle states must be finite with positive radius and density.
 
 use super::bed::{Bed, BedMeta, FORMAT_VERSION};
 use super::particles::ParticleState;
+use crate::binio::{checked_body, seal, Reader};
 use crate::error::{Error, Result};
 use crate::math::Vector;
 use std::path::Path;
@@ -33,14 +35,13 @@ impl Bed {
             b.extend_from_slice(&s.radius.to_le_bytes());
             b.extend_from_slice(&s.density.to_le_bytes());
         }
-        let sum = fnv1a(&b);
-        b.extend_from_slice(&sum.to_le_bytes());
+        seal(&mut b);
         b
     }
 
     pub fn from_bytes(b: &[u8], what: &str) -> Result<Bed> {
         let bad = |m: String| Error::input(format!("{what}: not a valid sandswim bed file: {m}"));
-        let mut r = Reader { b, at: 0 };
+        let mut r = Reader::new(b);
         let magic = r
             .take(8)
             .ok_or_else(|| bad("shorter than its magic".into()))?;
@@ -80,18 +81,21 @@ impl Bed {
                 r.left()
             )));
         }
-        let body_end = b.len() - 8;
-        let stored = u64::from_le_bytes(b[body_end..].try_into().unwrap_or([0; 8]));
-        if fnv1a(&b[..body_end]) != stored {
+        if checked_body(b).is_none() {
             return Err(bad("checksum mismatch (corrupt)".into()));
         }
         let mut states = Vec::with_capacity(n as usize);
-        for _ in 0..n {
+        for k in 0..n {
             let mut f = [0.0f64; 11];
             for x in f.iter_mut() {
                 *x = r
                     .f64()
                     .ok_or_else(|| bad("truncated particle data".into()))?;
+            }
+            if !f.iter().all(|x| x.is_finite()) || !(f[9] > 0.0 && f[10] > 0.0) {
+                return Err(bad(format!(
+                    "particle {k}: non-finite state or radius/density not positive (corrupt)"
+                )));
             }
             states.push(ParticleState {
                 pos: Vector::new(f[0], f[1], f[2]),
@@ -111,45 +115,13 @@ impl Bed {
         Ok(Bed { meta, states })
     }
 
+    /// Saves atomically (a temporary file, then renamed): a crash never leaves a half bed.
     pub fn save(&self, path: &Path) -> Result<()> {
-        std::fs::write(path, self.to_bytes()).map_err(|e| Error::io(path, e))
+        crate::output::write_atomic(path, &self.to_bytes())
     }
 
     pub fn load(path: &Path) -> Result<Bed> {
         let b = std::fs::read(path).map_err(|e| Error::io(path, e))?;
         Bed::from_bytes(&b, &path.display().to_string())
     }
-}
-
-struct Reader<'a> {
-    b: &'a [u8],
-    at: usize,
-}
-
-impl<'a> Reader<'a> {
-    fn left(&self) -> usize {
-        self.b.len() - self.at
-    }
-    fn take(&mut self, n: usize) -> Option<&'a [u8]> {
-        let s = self.b.get(self.at..self.at.checked_add(n)?)?;
-        self.at += n;
-        Some(s)
-    }
-    fn u32(&mut self) -> Option<u32> {
-        Some(u32::from_le_bytes(self.take(4)?.try_into().ok()?))
-    }
-    fn u64(&mut self) -> Option<u64> {
-        Some(u64::from_le_bytes(self.take(8)?.try_into().ok()?))
-    }
-    fn f64(&mut self) -> Option<f64> {
-        Some(f64::from_le_bytes(self.take(8)?.try_into().ok()?))
-    }
-}
-
-fn fnv1a(b: &[u8]) -> u64 {
-    let mut h = 0xcbf2_9ce4_8422_2325u64;
-    for &x in b {
-        h = (h ^ x as u64).wrapping_mul(0x0000_0100_0000_01b3);
-    }
-    h
 }

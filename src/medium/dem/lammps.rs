@@ -13,6 +13,10 @@ use crate::math::Vector;
 use std::io::Read;
 use std::path::Path;
 
+/// Largest decompressed text accepted (2 GiB, ≈ 1e7 atoms with velocities): a gzip member
+/// can expand ~1000×, so the decompressed size is capped, not trusted.
+pub const MAX_TEXT_BYTES: u64 = 2 << 30;
+
 /// Reads `path` (gzip if it starts with the gzip magic). `periodic` tells which of x, y are
 /// periodic (the data file does not say; LAMMPS' `boundary` lives in the input script).
 pub fn read_lammps_bed(path: &Path, periodic: [bool; 2]) -> Result<Bed> {
@@ -22,11 +26,29 @@ pub fn read_lammps_bed(path: &Path, periodic: [bool; 2]) -> Result<Bed> {
 }
 
 pub fn read_lammps_bytes(raw: &[u8], periodic: [bool; 2], what: &str) -> Result<Bed> {
+    read_lammps_bytes_capped(raw, periodic, what, MAX_TEXT_BYTES)
+}
+
+/// [`read_lammps_bytes`] with the decompressed size capped at `cap` bytes.
+pub fn read_lammps_bytes_capped(
+    raw: &[u8],
+    periodic: [bool; 2],
+    what: &str,
+    cap: u64,
+) -> Result<Bed> {
     let text = if raw.starts_with(&[0x1f, 0x8b]) {
         let mut s = String::new();
         flate2::read::GzDecoder::new(raw)
+            .take(cap + 1)
             .read_to_string(&mut s)
             .map_err(|e| Error::input(format!("{what}: cannot gunzip: {e}")))?;
+        if s.len() as u64 > cap {
+            return Err(Error::input(format!(
+                "{what}: decompresses to more than {} MiB (the cap; 2 GiB holds ≈ 1e7 \
+                 particles); refused (corrupt or not a bed?)",
+                cap >> 20
+            )));
+        }
         s
     } else {
         String::from_utf8(raw.to_vec())

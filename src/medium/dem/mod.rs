@@ -93,6 +93,7 @@ pub struct DemWorld {
     ke_floor: f64,
     last_overlap: OverlapMax,
     r_min: f64,
+    domain: watchdog::Domain,
 }
 
 impl DemWorld {
@@ -123,6 +124,7 @@ impl DemWorld {
         let m_mean = (0..p.len()).map(|i| p.mass(i)).sum::<f64>() / n;
         let d_mean = 2.0 * p.radius.iter().sum::<f64>() / n;
         let p_r_min = p.radius.iter().cloned().fold(f64::INFINITY, f64::min);
+        let domain = watchdog::Domain::new(cfg.container, &p, cfg.watchdog.ceiling_heights);
         let pool = if cfg.threads > 1 && p.len() > 2048 {
             Some(
                 rayon::ThreadPoolBuilder::new()
@@ -158,6 +160,7 @@ impl DemWorld {
             ke_ref: 0.0,
             last_overlap: OverlapMax::default(),
             r_min: p_r_min,
+            domain,
         };
         w.rebuild()?;
         w.ke_ref = w.p.kinetic_energy();
@@ -275,7 +278,7 @@ impl DemWorld {
     /// Second half kick, then the watchdog.
     pub fn finish_step(&mut self) -> Result<()> {
         let g = self.g();
-        let (_vmax2, bad) = integrate::kick(&mut self.p, self.dt, g, self.pool.as_ref());
+        let (vmax2, bad) = integrate::kick(&mut self.p, self.dt, g, self.pool.as_ref());
         self.step += 1;
         self.time += self.dt;
         if let Some(s) = bad {
@@ -287,10 +290,14 @@ impl DemWorld {
                 &self.dt_info,
             ));
         }
+        let (step, time, dt, info) = (self.step, self.time, self.dt, &self.dt_info);
+        let frac = self.cfg.watchdog.max_step_fraction;
+        watchdog::check_step_motion(&self.p, vmax2, self.r_min, frac, step, time, dt, info)?;
         if self
             .step
             .is_multiple_of(self.cfg.watchdog.check_every.max(1))
         {
+            self.domain.check(&self.p, step, time, dt, info)?;
             let ke = self.p.kinetic_energy();
             let reference = self.ke_ref.max(self.ke_floor);
             if ke > self.cfg.watchdog.ke_growth * reference {
@@ -386,6 +393,10 @@ impl DemWorld {
     }
     pub fn kinetic_energy(&self) -> f64 {
         self.p.kinetic_energy()
+    }
+    /// The region the watchdog keeps the particles in (its `ceiling`).
+    pub fn domain(&self) -> &watchdog::Domain {
+        &self.domain
     }
     /// Gravitational potential energy relative to z = 0.
     pub fn potential_energy(&self) -> f64 {

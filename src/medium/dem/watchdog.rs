@@ -15,9 +15,30 @@
 //! and kinetic-energy blow-up: every `check_every` steps the total kinetic energy may grow by
 //! at most `ke_growth` (default 100×) over `max(previous check, N·m·g·d)`; the floor term
 //! keeps a bed starting at rest from tripping it.
+//!
+//! Also (each with the particle id, its position, the step and the likely fix):
+//! * **a particle moving more than `max_step_fraction` of its radius in one step** (default
+//!   20 %): the contact law resolves an impact over ~10 steps only while a step moves a
+//!   particle by a small part of the overlap it builds; checked every step from the largest
+//!   speed the half kick already returns (free), the offender found by a scan only on a trip;
+//! * **a particle leaving the domain** (checked every `check_every` steps, a scan of the
+//!   positions): its centre more than a radius below the floor or beyond a wall (it went
+//!   through: the contact is too stiff for dt), or above a ceiling `ceiling_heights` × the
+//!   bed's height (the larger of the box's nominal `lz` and the highest sphere top at the
+//!   start): flung out of an open box, it would never come back into the physics;
+//! * **a particle tunnelling through a robot segment** (checked by the coupling, see
+//!   [`crate::coupling`]): its speed relative to the segment, times dt, above
+//!   `max_tunnel_fraction` of the segment's thinnest dimension, or its centre inside the
+//!   segment.
+//!
+//! Before a run, [`cost_warning`] estimates its wall time from the particle-steps and
+//! [`ASSUMED_PARTICLE_STEPS_PER_S`].
 
 use super::contact::hertz_collision_time;
+use super::container::Container;
+use super::particles::Particles;
 use crate::error::Error;
+use crate::math::Vector;
 use serde::{Deserialize, Serialize};
 
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -28,6 +49,13 @@ pub struct WatchdogParams {
     pub check_every: u64,
     /// Impact speed (m/s) at which the collision time sets dt.
     pub v_char: f64,
+    /// Largest displacement of a particle in one step, as a fraction of its radius.
+    pub max_step_fraction: f64,
+    /// The ceiling of the open box, in bed heights (see the module doc).
+    pub ceiling_heights: f64,
+    /// Largest displacement of a particle relative to a robot segment in one step, as a
+    /// fraction of the segment's thinnest dimension.
+    pub max_tunnel_fraction: f64,
 }
 
 impl Default for WatchdogParams {
@@ -37,6 +65,9 @@ impl Default for WatchdogParams {
             ke_growth: 100.0,
             check_every: 50,
             v_char: 1.0,
+            max_step_fraction: 0.2,
+            ceiling_heights: 10.0,
+            max_tunnel_fraction: 0.25,
         }
     }
 }
@@ -124,5 +155,247 @@ pub fn energy(
         "DEM unstable at step {step} (t = {time:.6} s): kinetic energy {ke:.3e} J grew more \
          than {growth}× over {reference:.3e} J within one watchdog interval. {}",
         info.advice(dt)
+    ))
+}
+
+fn fmt_pos(p: Vector) -> String {
+    format!("({:.4}, {:.4}, {:.4}) m", p.x, p.y, p.z)
+}
+
+/// The region a particle centre may occupy: beyond it the particle has left the domain.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Domain {
+    container: Container,
+    /// z of the ceiling (m).
+    pub ceiling: f64,
+}
+
+impl Domain {
+    /// The domain of `container` with the ceiling `ceiling_heights` × the larger of the box's
+    /// nominal height and the highest sphere top of `p` (the bed's height at the start).
+    pub fn new(container: Container, p: &Particles, ceiling_heights: f64) -> Domain {
+        let top = (0..p.len())
+            .map(|i| p.pos[i].z + p.radius[i])
+            .fold(container.size[2], f64::max);
+        Domain {
+            container,
+            ceiling: ceiling_heights * top,
+        }
+    }
+
+    /// Why a sphere at `x` with radius `r` is outside, if it is.
+    fn outside(&self, x: Vector, r: f64) -> Option<&'static str> {
+        let c = &self.container;
+        if x.z < -r {
+            return Some("below the floor");
+        }
+        if x.z > self.ceiling {
+            return Some("above the ceiling");
+        }
+        let walled = |axis: usize, v: f64| !c.periodic[axis] && (v < -r || v > c.size[axis] + r);
+        if walled(0, x.x) || walled(1, x.y) {
+            return Some("outside a wall");
+        }
+        None
+    }
+
+    /// The first particle (lowest id) outside the domain, as the watchdog's error.
+    pub fn check(
+        &self,
+        p: &Particles,
+        step: u64,
+        time: f64,
+        dt: f64,
+        info: &DtInfo,
+    ) -> Result<(), Error> {
+        let Some((s, why)) = (0..p.len())
+            .filter_map(|s| self.outside(p.pos[s], p.radius[s]).map(|w| (s, w)))
+            .min_by_key(|(s, _)| p.id[*s])
+        else {
+            return Ok(());
+        };
+        let fix =
+            match why {
+                "above the ceiling" => format!(
+                "it was flung up (ceiling {:.3} m = bed height × {:.0}): an impact far faster than \
+                 the bed's flow, usually a step too large for the contacts (or the robot moving \
+                 too fast); {}",
+                self.ceiling,
+                self.ceiling / self.container.size[2].max(1e-300),
+                info.advice(dt)
+            ),
+                _ => {
+                    format!(
+                "it went through the {} in one step: the contact is too stiff or the particle \
+                 too fast for the step; {}",
+                if why == "below the floor" { "floor" } else { "wall" },
+                info.advice(dt)
+            )
+                }
+            };
+        Err(Error::run(format!(
+            "DEM particle left the domain at step {step} (t = {time:.6} s): particle {} at {} is \
+             {why} (box {:?} m, periodic {:?}). Likely fix: {fix}",
+            p.id[s],
+            fmt_pos(p.pos[s]),
+            self.container.size,
+            self.container.periodic,
+        )))
+    }
+}
+
+/// Checks that no particle moves more than `fraction` of its radius in the next step.
+/// `vmax2` is the largest squared speed (the kick returns it), `r_min` the smallest radius:
+/// only when `vmax2·dt² > (fraction·r_min)²` are the particles scanned for the offender.
+#[allow(clippy::too_many_arguments)]
+pub fn check_step_motion(
+    p: &Particles,
+    vmax2: f64,
+    r_min: f64,
+    fraction: f64,
+    step: u64,
+    time: f64,
+    dt: f64,
+    info: &DtInfo,
+) -> Result<(), Error> {
+    let lim = fraction * r_min / dt;
+    if !(vmax2 > lim * lim) {
+        return Ok(());
+    }
+    let worst = (0..p.len())
+        .map(|s| (s, p.vel[s].length() * dt / p.radius[s]))
+        .filter(|(_, ratio)| *ratio > fraction)
+        .max_by(|a, b| a.1.total_cmp(&b.1));
+    let Some((s, ratio)) = worst else {
+        return Ok(());
+    };
+    let v = p.vel[s].length();
+    let dt_ok = 0.5 * fraction * p.radius[s] / v;
+    Err(Error::run(format!(
+        "DEM particle too fast at step {step} (t = {time:.6} s): particle {} at {} moves \
+         {:.3e} m per step (speed {v:.3e} m/s), {:.0} % of its radius {:.3e} m (limit {:.0} %). \
+         Likely fix: a step at which it moves ≤ half the limit, dt ≤ {dt_ok:.2e} s, or find \
+         what accelerated it (the robot's speed, an external force, an initial overlap); {}",
+        p.id[s],
+        fmt_pos(p.pos[s]),
+        v * dt,
+        100.0 * ratio,
+        p.radius[s],
+        100.0 * fraction,
+        info.advice(dt)
+    )))
+}
+
+/// A particle passing through a robot segment: what stopped the run.
+#[allow(clippy::too_many_arguments)]
+pub fn tunnelling(
+    step: u64,
+    time: f64,
+    id: u32,
+    pos: Vector,
+    link: &str,
+    thinnest: f64,
+    rel_speed: f64,
+    inside: bool,
+    fraction: f64,
+    dt: f64,
+) -> Error {
+    let what = if inside {
+        format!(
+            "has its centre inside the segment (relative speed {rel_speed:.3e} m/s): it is \
+             passing through"
+        )
+    } else {
+        format!(
+            "moves {:.3e} m per step relative to it ({rel_speed:.3e} m/s), {:.0} % of the \
+             segment's thinnest dimension {thinnest:.3e} m (limit {:.0} %)",
+            rel_speed * dt,
+            100.0 * rel_speed * dt / thinnest,
+            100.0 * fraction
+        )
+    };
+    let dt_ok = 0.5 * fraction * thinnest / rel_speed.max(1e-300);
+    Error::run(format!(
+        "DEM particle tunnelling through robot link '{link}' at step {step} (t = {time:.6} s): \
+         particle {id} at {} {what}. Likely fix: a smaller dt (≤ {dt_ok:.2e} s keeps it to half \
+         the limit), a slower gait or robot start, or a thicker segment",
+        fmt_pos(pos)
+    ))
+}
+
+/// Particle-steps per second assumed for the pre-run cost estimate: 1e7 on 2 threads, i.e.
+/// 5e6 per thread, rounded down from the measured 9.1e6 (1 thread) and 1.7e7 (2 threads) on
+/// the settled 1e5-grain 6 mm bed (BENCHMARKS.md), leaving room for the coupling and a
+/// loaded machine. The estimate scales it with the scene's thread count.
+pub const ASSUMED_PARTICLE_STEPS_PER_S_PER_THREAD: f64 = 5e6;
+/// The same figure for 2 threads (what the README quotes).
+pub const ASSUMED_PARTICLE_STEPS_PER_S: f64 = 2.0 * ASSUMED_PARTICLE_STEPS_PER_S_PER_THREAD;
+/// A run estimated above this wall time (s) gets a warning before it starts.
+pub const COST_WARNING_S: f64 = 3600.0;
+
+/// What a DEM run will cost, from its size: particles × steps at the assumed throughput.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CostEstimate {
+    pub particle_steps: f64,
+    /// Estimated wall time (s).
+    pub wall_s: f64,
+}
+
+impl CostEstimate {
+    pub fn new(particles: usize, steps: u64, threads: usize) -> CostEstimate {
+        let particle_steps = particles as f64 * steps as f64;
+        let rate = ASSUMED_PARTICLE_STEPS_PER_S_PER_THREAD * threads.max(1) as f64;
+        CostEstimate {
+            particle_steps,
+            wall_s: particle_steps / rate,
+        }
+    }
+}
+
+/// The warning for a run estimated above [`COST_WARNING_S`], with what would make it cheaper;
+/// `None` below it. `dt`, `default_dt`: the scene's step and the DEM default (t_c/50).
+pub fn cost_warning(
+    est: &CostEstimate,
+    particles: usize,
+    duration_s: f64,
+    dt: f64,
+    default_dt: f64,
+    threads: usize,
+) -> Option<String> {
+    if est.wall_s <= COST_WARNING_S {
+        return None;
+    }
+    let hours = est.wall_s / 3600.0;
+    let per_hour = COST_WARNING_S / est.wall_s;
+    let mut cheaper = vec![
+        format!(
+            "a coarser bed (cost ∝ particles: at most {:.0} particles for an hour; doubling the \
+             grain diameter divides the count by 8)",
+            particles as f64 * per_hour
+        ),
+        format!(
+            "a shorter duration (time.duration_s ≤ {:.3} s for an hour)",
+            duration_s * per_hour
+        ),
+        "a cheaper medium (an RFT medium, once available, costs no particles; \
+         medium.kind = \"floor\" for a surface gait)"
+            .to_string(),
+    ];
+    if dt < default_dt {
+        cheaper.push(format!(
+            "a larger dt (the scene's {dt:.2e} s is below the DEM default {default_dt:.2e} s)"
+        ));
+    }
+    cheaper.push(format!(
+        "more threads (medium.threads = {threads} now; the estimate assumes {:.0e} \
+         particle-steps/s per thread)",
+        ASSUMED_PARTICLE_STEPS_PER_S_PER_THREAD
+    ));
+    Some(format!(
+        "cost: {particles} particles × {:.3e} steps = {:.2e} particle-steps, ≈ {hours:.1} h of \
+         wall time at the assumed throughput; cheaper: {}",
+        est.particle_steps / particles.max(1) as f64,
+        est.particle_steps,
+        cheaper.join("; ")
     ))
 }
