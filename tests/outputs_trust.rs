@@ -128,7 +128,8 @@ fn walk(dir: &Path) -> Vec<PathBuf> {
 }
 
 /// What must hold in an output directory at any instant.
-fn assert_valid_outputs(out: &Path) {
+/// Returns the number of data rows and of listed frames.
+fn assert_valid_outputs(out: &Path) -> (usize, usize) {
     let summary = std::fs::read(out.join("summary.json")).unwrap();
     let s: serde_json::Value = serde_json::from_slice(&summary)
         .unwrap_or_else(|e| panic!("summary.json invalid ({e}): {summary:?}"));
@@ -139,6 +140,8 @@ fn assert_valid_outputs(out: &Path) {
         "a partial row: {csv:?}"
     );
     let mut lines = csv.lines();
+    let rows = csv.lines().count().saturating_sub(1);
+    let mut listed = 0;
     if let Some(header) = lines.next() {
         let n = header.split(',').count();
         for l in lines {
@@ -155,8 +158,10 @@ fn assert_valid_outputs(out: &Path) {
             let name = &f[..f.find('"').unwrap()];
             let vtp = std::fs::read_to_string(frames.join(name)).unwrap();
             assert!(vtp.trim_end().ends_with("</VTKFile>"), "{name} incomplete");
+            listed += 1;
         }
     }
+    (rows, listed)
 }
 
 /// SIGKILL at five moments spread over a vacuum run writing rows at 1 kHz and frames at
@@ -166,6 +171,7 @@ fn assert_valid_outputs(out: &Path) {
 #[test]
 fn a_run_killed_at_any_moment_leaves_valid_outputs() {
     let dir = tempfile::tempdir().unwrap();
+    let mut seen = (0, 0);
     for (k, delay_ms) in [30u64, 120, 250, 400, 700].into_iter().enumerate() {
         let out = dir.path().join(format!("kill{k}"));
         let mut child = Command::new(env!("CARGO_BIN_EXE_sandswim"))
@@ -192,6 +198,9 @@ fn a_run_killed_at_any_moment_leaves_valid_outputs() {
         std::thread::sleep(Duration::from_millis(delay_ms));
         child.kill().unwrap(); // SIGKILL
         child.wait().unwrap();
-        assert_valid_outputs(&out);
+        let (rows, frames) = assert_valid_outputs(&out);
+        seen = (seen.0.max(rows), seen.1.max(frames));
     }
+    // the kills landed while rows and frames were being written
+    assert!(seen.0 > 10 && seen.1 > 1, "rows, frames: {seen:?}");
 }

@@ -92,7 +92,7 @@ impl Bed {
                     .f64()
                     .ok_or_else(|| bad("truncated particle data".into()))?;
             }
-            if !f.iter().all(|x| x.is_finite()) || !(f[9] > 0.0 && f[10] > 0.0) {
+            if !(f.iter().all(|x| x.is_finite()) && f[9] > 0.0 && f[10] > 0.0) {
                 return Err(bad(format!(
                     "particle {k}: non-finite state or radius/density not positive (corrupt)"
                 )));

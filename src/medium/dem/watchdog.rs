@@ -259,7 +259,7 @@ pub fn check_step_motion(
     info: &DtInfo,
 ) -> Result<(), Error> {
     let lim = fraction * r_min / dt;
-    if !(vmax2 > lim * lim) {
+    if vmax2 <= lim * lim {
         return Ok(());
     }
     let worst = (0..p.len())
