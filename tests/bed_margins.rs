@@ -5,10 +5,13 @@
 use sandswim::scene::LoadedScene;
 use std::path::Path;
 
+/// The set-up's bed warnings (the paper scene also gets the pre-run cost warning, which
+/// tests/watchdog.rs covers).
 fn warnings(set: &[&str]) -> Vec<String> {
     let set: Vec<String> = set.iter().map(|s| s.to_string()).collect();
     let scene = LoadedScene::from_file(Path::new("configs/paper.toml"), &set).unwrap();
-    sandswim::setup::build(&scene).unwrap().warnings
+    let all = sandswim::setup::build(&scene).unwrap().warnings;
+    all.into_iter().filter(|w| w.starts_with("bed:")).collect()
 }
 
 #[test]

@@ -215,25 +215,25 @@ fn a_particle_with_its_centre_inside_a_segment_stops_the_run() {
     );
 }
 
-/// The paper scene (1.4e5 grains, 3.5 s at dt = 1e-5 s, 2 threads): 4.9e10 particle-steps at
-/// the assumed 1e7/s is 4900 s, above an hour: a warning naming each way to make it cheaper,
-/// with the particle count and duration that would fit an hour. The dem-small scene (2e4
-/// grains, 2 s) is 4e9 particle-steps, 400 s: no warning.
+/// The paper scene (141 512 grains, 4 s at dt = 1e-5 s, 2 threads): 5.66e10 particle-steps at
+/// the assumed 1e7/s is 5660 s, above an hour: a warning naming each way to make it cheaper,
+/// with the particle count (90 000) and duration (2.544 s) that would fit an hour. The
+/// dem-small scene (17 855 grains, 2 s) is 3.6e9 particle-steps, 357 s: no warning.
 #[test]
 fn a_run_estimated_above_an_hour_is_warned_about_before_it_starts() {
     assert_eq!(ASSUMED_PARTICLE_STEPS_PER_S, 1e7);
-    let est = CostEstimate::new(140_000, 350_000, 2);
-    assert_eq!(est.particle_steps, 4.9e10);
-    assert!((est.wall_s - 4900.0).abs() < 1e-9);
-    let w = cost_warning(&est, 140_000, 3.5, 1e-5, 1.2e-5, 2).expect("a warning");
-    assert!(w.contains("≈ 1.4 h"), "{w}");
-    assert!(w.contains("at most 102857 particles for an hour"), "{w}");
-    assert!(w.contains("time.duration_s ≤ 2.571 s"), "{w}");
+    let est = CostEstimate::new(141_512, 400_000, 2);
+    assert_eq!(est.particle_steps, 5.66048e10);
+    assert!((est.wall_s - 5660.48).abs() < 1e-6);
+    let w = cost_warning(&est, 141_512, 4.0, 1e-5, 1.2e-5, 2).expect("a warning");
+    assert!(w.contains("≈ 1.6 h"), "{w}");
+    assert!(w.contains("at most 90000 particles for an hour"), "{w}");
+    assert!(w.contains("time.duration_s ≤ 2.544 s"), "{w}");
     assert!(w.contains("RFT medium") && w.contains("a larger dt"), "{w}");
     assert!(w.contains("more threads"), "{w}");
     // at the default dt the larger-dt advice is left out
-    let w = cost_warning(&est, 140_000, 3.5, 1.2e-5, 1.2e-5, 2).unwrap();
+    let w = cost_warning(&est, 141_512, 4.0, 1.2e-5, 1.2e-5, 2).unwrap();
     assert!(!w.contains("a larger dt"), "{w}");
-    let small = CostEstimate::new(20_000, 200_000, 2);
-    assert!(cost_warning(&small, 20_000, 2.0, 1e-5, 1e-5, 2).is_none());
+    let small = CostEstimate::new(17_855, 200_000, 2);
+    assert!(cost_warning(&small, 17_855, 2.0, 1e-5, 1e-5, 2).is_none());
 }
