@@ -84,6 +84,8 @@ pub fn contact_force(
 #[derive(Default)]
 pub struct Coupler {
     candidates: Vec<ParticleView>,
+    /// AABBs of every link shape in the last pass (the DEM's active region follows them).
+    pub regions: Vec<(Vector, Vector)>,
 }
 
 impl Coupler {
@@ -98,10 +100,12 @@ impl Coupler {
         out: &mut [Wrench],
     ) -> CouplingStats {
         let mut stats = CouplingStats::default();
+        self.regions.clear();
         for ((link, ls), wrench) in links.iter().zip(shapes).zip(out.iter_mut()) {
             for (local, shape) in &ls.shapes {
                 let pose = link.pose * *local;
                 let aabb = shape.compute_aabb(&pose);
+                self.regions.push((aabb.mins, aabb.maxs));
                 self.candidates.clear();
                 let cands = &mut self.candidates;
                 world.for_each_in_aabb(aabb.mins, aabb.maxs, |p| cands.push(p));

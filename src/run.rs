@@ -164,6 +164,7 @@ fn fill(
     } else {
         0.0
     };
+    summary.mean_active_fraction = sim.medium().mean_active_fraction();
     let p = sim.profile();
     summary.profile_s = [
         ("control", p.control),

@@ -14,7 +14,9 @@ use crate::medium::vacuum::Vacuum;
 use crate::medium::Medium;
 use crate::metrics::GaitInfo;
 use crate::robot::{urdf, RobotBody, RobotModel, Servo, ServoParams, StartPose};
-use crate::scene::{builtin, ControllerSection, LoadedScene, MediumSection, ServoOverride};
+use crate::scene::{
+    builtin, ControllerSection, LoadedScene, MediumSection, Replicate, ServoOverride,
+};
 use crate::sim::Simulation;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
@@ -164,7 +166,13 @@ pub fn dem_root_position(bed: &Bed, position_m: [f64; 3], burial_depth_m: f64) -
 
 /// The bed of a DEM scene: the saved file `bed`, or `bed_spec` built and cached as
 /// `<spec stem>.bed` next to the spec (reused while `Bed::check_matches` accepts it).
+/// `bed_replicate = "auto"` needs the robot: see [`load_dem_bed_for`].
 pub fn load_dem_bed(scene: &LoadedScene) -> Result<Option<Bed>> {
+    load_dem_bed_for(scene, None)
+}
+
+/// [`load_dem_bed`] for the robot `model` (which `bed_replicate = "auto"` sizes the bed for).
+pub fn load_dem_bed_for(scene: &LoadedScene, model: Option<&RobotModel>) -> Result<Option<Bed>> {
     let MediumSection::Dem {
         bed,
         bed_spec,
@@ -195,7 +203,34 @@ pub fn load_dem_bed(scene: &LoadedScene) -> Result<Option<Bed>> {
             )))
         }
     };
-    let [rx, ry] = *bed_replicate;
+    let [rx, ry] = match bed_replicate {
+        Replicate::Counts(r) => *r,
+        Replicate::Auto(_) => {
+            let path = match model {
+                Some(m) => swim_path(m, scene)?,
+                None => None,
+            };
+            let Some(path) = path else {
+                return Err(Error::input(format!(
+                    "scene {}: medium.bed_replicate = \"auto\" sizes the bed for the wave \
+                     controller's path; with this controller give the copies, e.g. [5, 2]",
+                    scene.source
+                )));
+            };
+            let r = auto_replicate(&loaded, &path);
+            let c = loaded.spec().container.size;
+            eprintln!(
+                "bed_replicate = \"auto\": {r:?} → {:.3} × {:.3} m for a {:.3} m robot that \
+                 sways ±{:.3} m and travels ≤ {:.3} m, {BED_MARGIN_DIAMETERS} grains of margin",
+                c[0] * r[0] as f64,
+                c[1] * r[1] as f64,
+                path.body_length,
+                path.envelope,
+                path.travel
+            );
+            r
+        }
+    };
     if (rx, ry) == (1, 1) {
         Ok(Some(loaded))
     } else {
@@ -266,6 +301,7 @@ pub fn dem_medium(scene: &LoadedScene, bed: &Bed, robot: &RobotBody) -> Result<D
     let MediumSection::Dem {
         mu_body_particle,
         threads,
+        active_region,
         ..
     } = &scene.scene.medium
     else {
@@ -281,6 +317,11 @@ pub fn dem_medium(scene: &LoadedScene, bed: &Bed, robot: &RobotBody) -> Result<D
     let world = DemWorld::new(cfg.clone(), &bed.states)?;
     let remove = coupling::overlapping_particles(&world, &links, robot.link_shapes());
     drop(world);
+    if let Some(ar) = active_region {
+        let n = bed.states.len() as f64;
+        let d_mean = 2.0 * bed.states.iter().map(|p| p.radius).sum::<f64>() / n;
+        cfg.activity = Some(ar.resolve(d_mean));
+    }
     let mut keep = Vec::with_capacity(bed.states.len() - remove.len());
     let mut r = remove.iter().peekable();
     for (id, st) in bed.states.iter().enumerate() {
@@ -329,7 +370,7 @@ pub fn build(scene: &LoadedScene) -> Result<Setup> {
 /// Builds the simulation a scene describes, with `opts`.
 pub fn build_with(scene: &LoadedScene, opts: &BuildOptions) -> Result<Setup> {
     let model = load_robot(scene)?;
-    let bed = load_dem_bed(scene)?;
+    let bed = load_dem_bed_for(scene, Some(&model))?;
     let s = &scene.scene;
     let g = s.gravity_m_s2;
     let mut robot = RobotBody::build(
@@ -424,18 +465,9 @@ pub fn build_with(scene: &LoadedScene, opts: &BuildOptions) -> Result<Setup> {
         }
     };
     let mut warnings = Vec::new();
-    if let (Some(bed), Some(g), Some(theta0)) = (bed.as_ref(), gait, amplitude) {
-        let chain = body_chain(&model, s.controller_periods());
-        let half_width = model
-            .aabb_at_zero()
-            .map_or(0.0, |(lo, hi)| 0.5 * (hi.y - lo.y));
-        let envelope = chain.shape(theta0).amplitude_m + half_width;
-        // Upper estimate of the path: η = 0.5 (the sandfish's, above the robot's 0.34) at the
-        // wave speed after the ramp-in.
-        let swim_time = (s.time.duration_s - g.ramp_s).max(0.0);
-        let travel = 0.5 * g.frequency_hz * g.wavelength_m * swim_time;
+    if let (Some(bed), Some(path)) = (bed.as_ref(), swim_path(&model, scene)?) {
         let start = start_pose(&model, scene, Some(bed))?.root.translation;
-        warnings = bed_margin_warnings(bed, start, body_length_m, envelope, travel);
+        warnings = bed_margin_warnings(bed, start, path.body_length, path.envelope, path.travel);
         for w in &warnings {
             eprintln!("warning: {w}");
         }
@@ -456,6 +488,73 @@ pub fn build_with(scene: &LoadedScene, opts: &BuildOptions) -> Result<Setup> {
 /// below which the boundary is likely to change the result: force chains in a dense bed carry
 /// load over a few grain diameters, so closer than this the robot pushes on the container.
 pub const BED_MARGIN_DIAMETERS: f64 = 5.0;
+
+/// Where a wave-driven robot can go: its length, lateral envelope (half-width of the swept
+/// band) and an upper estimate of its forward travel.
+#[derive(Clone, Copy, Debug)]
+pub struct SwimPath {
+    pub body_length: f64,
+    pub envelope: f64,
+    pub travel: f64,
+}
+
+/// The [`SwimPath`] of a scene with the wave controller (`None` for other controllers, whose
+/// motion sandswim cannot foresee).
+pub fn swim_path(model: &RobotModel, scene: &LoadedScene) -> Result<Option<SwimPath>> {
+    let s = &scene.scene;
+    let ControllerSection::Wave {
+        frequency_hz,
+        periods_on_body,
+        amplitude_over_wavelength,
+        joint_amplitude_rad,
+        ramp_s,
+        ..
+    } = &s.controller
+    else {
+        return Ok(None);
+    };
+    let chain = body_chain(model, *periods_on_body);
+    let theta0 = match (amplitude_over_wavelength, joint_amplitude_rad) {
+        (Some(a), _) => chain
+            .amplitude_for(*a)
+            .map_err(|e| Error::input(format!("scene {}: {e}", scene.source)))?,
+        (None, Some(t)) => *t,
+        (None, None) => return Ok(None),
+    };
+    let shape = chain.shape(theta0);
+    let half_width = model
+        .aabb_at_zero()
+        .map_or(0.0, |(lo, hi)| 0.5 * (hi.y - lo.y));
+    // Upper estimate of the path: η = 0.5 (the sandfish's, above the robot's 0.34) at the
+    // wave speed after the ramp-in.
+    let swim_time = (s.time.duration_s - ramp_s).max(0.0);
+    Ok(Some(SwimPath {
+        body_length: model.body_length(),
+        envelope: shape.amplitude_m + half_width,
+        travel: 0.5 * frequency_hz * shape.wavelength_m * swim_time,
+    }))
+}
+
+/// The fewest copies of `bed` in x and y (periodic axes; 1 along walls) for which
+/// [`bed_margin_warnings`] has nothing to say about `path`: the robot's head stays
+/// `BED_MARGIN_DIAMETERS` grains short of the grains its periodic image's tail disturbed, and
+/// its envelope as far from its image beside it. Capped at 64 copies.
+pub fn auto_replicate(bed: &Bed, path: &SwimPath) -> [usize; 2] {
+    let spec = bed.spec();
+    let (c, d) = (&spec.container, spec.particles.diameter);
+    let margin = BED_MARGIN_DIAMETERS * d;
+    let need = [
+        path.body_length + path.travel + margin,
+        2.0 * path.envelope + margin,
+    ];
+    std::array::from_fn(|a| {
+        if c.periodic[a] {
+            ((need[a] / c.size[a]).ceil() as usize).clamp(1, 64)
+        } else {
+            1
+        }
+    })
+}
 
 /// Warnings when the robot's path or lateral envelope comes closer to a wall, or to its own
 /// periodic image, than `BED_MARGIN_DIAMETERS` grains. The robot starts with its head (root

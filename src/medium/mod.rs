@@ -89,6 +89,16 @@ pub trait Medium: Send {
     }
 
     /// Number of simulated particles (0 for continuum media).
+    /// Fraction of the particles being integrated, for media with an active region.
+    fn active_fraction(&self) -> Option<f64> {
+        None
+    }
+
+    /// Time average of [`active_fraction`](Self::active_fraction) over the steps so far.
+    fn mean_active_fraction(&self) -> Option<f64> {
+        None
+    }
+
     fn particle_count(&self) -> usize {
         0
     }

@@ -38,8 +38,12 @@ pub struct Summary {
     pub mean_abs_torque_n_m: Option<f64>,
     pub mean_mechanical_power_w: Option<f64>,
     pub wall_s_per_sim_s: f64,
-    /// Particle-steps per wall second of the whole run (0 without particles).
+    /// Particle-steps per wall second of the whole run, all particles counted (frozen ones
+    /// of an active region included; 0 without particles).
     pub particle_steps_per_s: f64,
+    /// Time-averaged fraction of particles integrated (DEM with an active region).
+    #[serde(default)]
+    pub mean_active_fraction: Option<f64>,
     /// Wall seconds per stage of the step (see `sim::StageSeconds`) plus the medium's own
     /// sub-stages (DEM: `coupling`).
     pub profile_s: std::collections::BTreeMap<String, f64>,

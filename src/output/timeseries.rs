@@ -33,6 +33,9 @@ impl TimeSeries {
                 ",{n}_target_rad,{n}_angle_rad,{n}_velocity_rad_s,{n}_torque_n_m"
             );
         }
+        if sim.medium().active_fraction().is_some() {
+            header.push_str(",active_fraction");
+        }
         header.push('\n');
         ts.write(&header)?;
         Ok(ts)
@@ -65,6 +68,9 @@ impl TimeSeries {
                 ",{:.9},{:.9},{:.9},{:.9}",
                 j.targets[k].position, j.positions[k], j.velocities[k], j.torques[k]
             );
+        }
+        if let Some(a) = sim.medium().active_fraction() {
+            let _ = write!(row, ",{a:.6}");
         }
         row.push('\n');
         let r = self.write(&row);

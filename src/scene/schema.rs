@@ -229,9 +229,11 @@ pub enum MediumSection {
         /// to the spec as `<spec stem>.bed`), reused while it matches the spec.
         #[serde(default)]
         bed_spec: Option<String>,
-        /// Copies of the bed in x and y (periodic sides only), e.g. [5, 2].
+        /// Copies of the bed in x and y (periodic sides only), e.g. [5, 2]; or "auto": the
+        /// fewest copies that keep the robot's path and lateral envelope
+        /// `BED_MARGIN_DIAMETERS` grains from its periodic images (setup.rs).
         #[serde(default = "one_by_one")]
-        bed_replicate: [usize; 2],
+        bed_replicate: Replicate,
         /// Body–particle friction µ_bp (paper: 0.27); replaces the bed's `contact.mu_bp`.
         #[serde(default = "paper_mu_bp")]
         mu_body_particle: f64,
@@ -241,11 +243,50 @@ pub enum MediumSection {
         /// Depth of the robot's root frame (its mid-plane) below the bed surface (m).
         #[serde(default = "default_burial")]
         burial_depth_m: f64,
+        /// The active region: particles far from the robot and at rest are frozen (README
+        /// "Active region"). Absent = off; `{}` = on with the defaults.
+        #[serde(default)]
+        active_region: Option<ActiveRegionSection>,
     },
 }
 
-fn one_by_one() -> [usize; 2] {
-    [1, 1]
+/// Thresholds of the DEM active region; each absent field takes its default
+/// (`ActivityParams::for_grain`: wake distance 5 grain diameters, moving when displaced by
+/// 0.02 diameters, frozen after 20 ms at rest, updated every 100 steps).
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ActiveRegionSection {
+    pub wake_distance_m: Option<f64>,
+    pub sleep_displacement_m: Option<f64>,
+    pub sleep_time_s: Option<f64>,
+    pub update_every_steps: Option<u32>,
+}
+
+impl ActiveRegionSection {
+    /// The thresholds for grains of mean diameter `d` (m).
+    pub fn resolve(&self, d: f64) -> crate::medium::dem::ActivityParams {
+        let def = crate::medium::dem::ActivityParams::for_grain(d);
+        crate::medium::dem::ActivityParams {
+            wake_distance_m: self.wake_distance_m.unwrap_or(def.wake_distance_m),
+            sleep_displacement_m: self
+                .sleep_displacement_m
+                .unwrap_or(def.sleep_displacement_m),
+            sleep_time_s: self.sleep_time_s.unwrap_or(def.sleep_time_s),
+            update_every_steps: self.update_every_steps.unwrap_or(def.update_every_steps),
+        }
+    }
+}
+
+fn one_by_one() -> Replicate {
+    Replicate::Counts([1, 1])
+}
+
+/// `medium.bed_replicate`: copies in x and y, or the word "auto".
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum Replicate {
+    Counts([usize; 2]),
+    Auto(String),
 }
 fn paper_mu_bp() -> f64 {
     0.27

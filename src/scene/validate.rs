@@ -162,7 +162,14 @@ pub fn validate(scene: &Scene, source: &str) -> Result<()> {
             mu_body_particle,
             threads,
             burial_depth_m,
+            active_region,
         } => {
+            if let Some(ar) = active_region {
+                // grain size is not known before the bed is read: check with a nominal one
+                // (only wake_distance_m depends on it, and that is checked when given)
+                ar.resolve(1e-3)
+                    .validate(&format!("scene {source}: medium.active_region"))?;
+            }
             let given = |b: &Option<String>| b.as_ref().is_some_and(|b| !b.is_empty());
             if !given(bed) && !given(bed_spec) {
                 return Err(Error::input(format!(
@@ -170,12 +177,22 @@ pub fn validate(scene: &Scene, source: &str) -> Result<()> {
                      (a bed spec TOML, built and cached), or both (the spec's bed kept at bed)"
                 )));
             }
-            if bed_replicate.iter().any(|&r| r == 0 || r > 64) {
-                return Err(c.fail(
-                    "medium.bed_replicate",
-                    format!("{bed_replicate:?}"),
-                    "copies in x and y must be 1 … 64",
-                ));
+            match bed_replicate {
+                Replicate::Counts(r) if r.iter().any(|&r| r == 0 || r > 64) => {
+                    return Err(c.fail(
+                        "medium.bed_replicate",
+                        format!("{r:?}"),
+                        "copies in x and y must be 1 … 64",
+                    ));
+                }
+                Replicate::Auto(w) if w != "auto" => {
+                    return Err(c.fail(
+                        "medium.bed_replicate",
+                        format!("{w:?}"),
+                        "give copies in x and y, e.g. [5, 2], or \"auto\"",
+                    ));
+                }
+                _ => {}
             }
             c.non_negative("medium.mu_body_particle", *mu_body_particle)?;
             if *threads == 0 || *threads > 1024 {

@@ -138,6 +138,7 @@ impl BedSpec {
             threads,
             watchdog: WatchdogParams::default(),
             damping: 0.0,
+            activity: None,
         }
     }
 

@@ -1,23 +1,21 @@
 //! The force loop: contacts (half Verlet lists, Newton's third law) and walls.
 //!
-//! Pass 1 evaluates every pair once, four pairs per vector lane group over the concatenated
-//! half lists, into a per-pair buffer ([`PairOut`]: force on the first partner, `c = n × Ft`
-//! and half the overlap, from which both torques follow). Pass 2 gathers per particle in a
-//! fixed order (own pairs with +, then the reverse list with −) and adds walls and damping.
-//! Each pass writes only its own slots, so no atomics are needed and the result is bitwise the
-//! same for any thread count.
+//! Each pair is evaluated once, in the list of its lower slot `i`, four neighbours `j` per
+//! vector lane group; the force on `i` is summed in registers and the reaction is subtracted
+//! from `j` in memory at once (no pair buffer: on the settled bed the buffer's store and
+//! reload were ~40 % of the step). Writes to `j` are kept race-free and in a fixed order by
+//! the strips of the neighbour list (grid.rs): a pair's `j` lies in the strip of `i` or the
+//! next one, so all even strips run in parallel, then all odd strips, then the few far pairs
+//! (wrapping a periodic long axis) serially. Strips depend only on the particles, so every
+//! particle receives its contributions in the same order for any thread count and the result
+//! is bitwise the same.
 
 use super::contact::PairParams;
 use super::container::{wall_contact, Container};
-use super::grid::{NeighbourList, SLOT_BITS, SLOT_MASK};
+use super::grid::{NeighbourList, ONE_SIDED, SLOT_BITS, SLOT_MASK};
 use super::particles::Particles;
 use crate::math::Vector;
 use rayon::prelude::*;
-
-/// Particles per task of the gather pass.
-const CHUNK: usize = 1024;
-/// Pairs per task of the pair pass (a multiple of the lane count).
-const PAIR_CHUNK: usize = 4096;
 
 /// Shift code of the padding lanes: 1 km away, so the pair never touches.
 pub const FAR_SHIFT: u32 = 9;
@@ -39,11 +37,6 @@ pub struct OverlapMax {
     pub slot: usize,
 }
 
-/// Result of one pair: `[Fx, Fy, Fz, cx, cy, cz, h]` with F the force on the first partner
-/// `i` (the second gets −F), `c = n × F` (n from j towards i) and `h = δ⁺/2`; the torques are
-/// `−(r_i − h)·c` on i and `−(r_j − h)·c` on j (lever arms to the middle of the overlap lens).
-pub type PairOut = [f64; 7];
-
 /// Inputs of the force loop that are not particle arrays.
 pub struct ForceCtx<'a> {
     pub container: &'a Container,
@@ -64,6 +57,29 @@ pub struct PairInput<'a> {
     pub vel: &'a [Vector],
     pub omega: &'a [Vector],
     pub radius: &'a [f64],
+    pub inv_mass: &'a [f64],
+}
+
+/// Force and torque arrays shared by the strip tasks (opaque outside this module).
+#[derive(Clone, Copy)]
+pub struct Out {
+    force: *mut Vector,
+    torque: *mut Vector,
+    len: usize,
+}
+// SAFETY: tasks running at the same time write disjoint slot ranges (strips of one colour are
+// two strips apart and a task writes only its strip and the next), see `compute`.
+unsafe impl Send for Out {}
+unsafe impl Sync for Out {}
+
+impl Out {
+    /// Adds to slot `s`. Callers guarantee no other thread touches `s` meanwhile.
+    #[inline(always)]
+    unsafe fn add(&self, s: usize, f: Vector, t: Vector) {
+        debug_assert!(s < self.len);
+        *self.force.add(s) += f;
+        *self.torque.add(s) += t;
+    }
 }
 
 // ties go to the lower slot, so the report is thread-count independent
@@ -75,13 +91,22 @@ fn pick(a: OverlapMax, b: OverlapMax) -> OverlapMax {
     }
 }
 
-/// Computes contact and wall forces into `p.force`/`p.torque` (overwritten). `buf` is scratch
-/// (resized to the pair count).
+/// Computes contact and wall forces into `p.force`/`p.torque` (overwritten).
 pub fn compute(
     p: &mut Particles,
     nl: &NeighbourList,
     ctx: &ForceCtx,
-    buf: &mut Vec<PairOut>,
+    pool: Option<&rayon::ThreadPool>,
+) -> OverlapMax {
+    compute_with(kernel(), p, nl, ctx, pool)
+}
+
+/// [`compute`] with a given build of the strip kernel.
+pub fn compute_with(
+    kern: Kernel,
+    p: &mut Particles,
+    nl: &NeighbourList,
+    ctx: &ForceCtx,
     pool: Option<&rayon::ThreadPool>,
 ) -> OverlapMax {
     let Particles {
@@ -99,97 +124,78 @@ pub fn compute(
         vel,
         omega,
         radius,
+        inv_mass,
     };
-    let (vel, radius, inv_mass) = (&vel[..], &radius[..], &inv_mass[..]);
-    buf.resize(nl.pairs(), [0.0; 7]);
-    let kern = kernel();
-    // pass 1: pairs. Worst overlap per chunk, reported at the lower slot i of the pair.
-    let pairs = |(ch, out): (usize, &mut [PairOut])| {
-        let (d, i) = kern(ch * PAIR_CHUNK, out, inp, nl, ctx);
+    let zero = |(f, t): (&mut [Vector], &mut [Vector])| {
+        f.fill(Vector::ZERO);
+        t.fill(Vector::ZERO);
+    };
+    const ZCHUNK: usize = 8192;
+    // frozen particles (slots from nl.active on) keep zero force: they do not move
+    let na = nl.active;
+    match pool {
+        Some(pool) => pool.install(|| {
+            force[..na]
+                .par_chunks_mut(ZCHUNK)
+                .zip(torque[..na].par_chunks_mut(ZCHUNK))
+                .for_each(zero)
+        }),
+        None => zero((&mut force[..na], &mut torque[..na])),
+    }
+    let out = Out {
+        force: force.as_mut_ptr(),
+        torque: torque.as_mut_ptr(),
+        len: force.len(),
+    };
+    let strips = nl.strip_count();
+    let mut worst = OverlapMax::default();
+    for colour in 0..2 {
+        let run = |k: usize| {
+            let s = 2 * k + colour;
+            let (lo, hi) = (nl.strips[s] as usize, nl.strips[s + 1] as usize);
+            // SAFETY: see `Out`: this task writes slots of strips s and s + 1 only.
+            let (d, i) = unsafe { kern(lo, hi, inp, nl, ctx, out) };
+            OverlapMax {
+                ratio: d.max(0.0) * ctx.inv_r_min,
+                slot: i,
+            }
+        };
+        let tasks = (strips + 1 - colour) / 2;
+        let w = match pool {
+            Some(pool) => pool.install(|| {
+                (0..tasks)
+                    .into_par_iter()
+                    .map(run)
+                    .reduce(OverlapMax::default, pick)
+            }),
+            None => (0..tasks).map(run).fold(OverlapMax::default(), pick),
+        };
+        worst = pick(worst, w);
+    }
+    // SAFETY: no other task is running.
+    let (d, i) = unsafe { far_pairs(inp, nl, ctx, out) };
+    pick(
+        worst,
         OverlapMax {
             ratio: d.max(0.0) * ctx.inv_r_min,
             slot: i,
-        }
-    };
-    let w1 = match pool {
-        Some(pool) => pool.install(|| {
-            buf.par_chunks_mut(PAIR_CHUNK)
-                .enumerate()
-                .map(pairs)
-                .reduce(OverlapMax::default, pick)
-        }),
-        None => buf
-            .chunks_mut(PAIR_CHUNK)
-            .enumerate()
-            .map(pairs)
-            .fold(OverlapMax::default(), pick),
-    };
-    let buf = &buf[..];
-    // pass 2: gather per particle in a fixed order, walls, damping.
-    let gather = |(ch, (fc, tc)): (usize, (&mut [Vector], &mut [Vector]))| {
-        let mut worst = OverlapMax::default();
-        for (k, (fo, to)) in fc.iter_mut().zip(tc.iter_mut()).enumerate() {
-            let i = ch * CHUNK + k;
-            let ri = radius[i];
-            let (mut f, mut t) = (Vector::ZERO, Vector::ZERO);
-            for q in &buf[nl.start[i] as usize..nl.start[i + 1] as usize] {
-                let a = ri - q[6];
-                f += Vector::new(q[0], q[1], q[2]);
-                t -= Vector::new(a * q[3], a * q[4], a * q[5]);
-            }
-            for &kk in &nl.rpairs[nl.rstart[i] as usize..nl.rstart[i + 1] as usize] {
-                let q = &buf[kk as usize];
-                let a = ri - q[6];
-                f -= Vector::new(q[0], q[1], q[2]);
-                t -= Vector::new(a * q[3], a * q[4], a * q[5]);
-            }
-            let (xi, vi, wi) = (inp.pos[i], vel[i], inp.omega[i]);
-            let mut wd = 0.0f64;
-            ctx.container.for_each_wall_contact(xi, ri, |_, delta, n| {
-                let (fw, tw) = wall_contact(delta, n, ri, vi, wi, &ctx.pw);
-                f += fw;
-                t += tw;
-                wd = wd.max(delta);
-            });
-            if ctx.damping > 0.0 {
-                f -= ctx.damping / inv_mass[i] * vi;
-            }
-            *fo = f;
-            *to = t;
-            let ratio = wd * ctx.inv_r_min;
-            if ratio > worst.ratio {
-                worst = OverlapMax { ratio, slot: i };
-            }
-        }
-        worst
-    };
-    let w2 = match pool {
-        Some(pool) => pool.install(|| {
-            force
-                .par_chunks_mut(CHUNK)
-                .zip(torque.par_chunks_mut(CHUNK))
-                .enumerate()
-                .map(gather)
-                .reduce(OverlapMax::default, pick)
-        }),
-        None => force
-            .chunks_mut(CHUNK)
-            .zip(torque.chunks_mut(CHUNK))
-            .enumerate()
-            .map(gather)
-            .fold(OverlapMax::default(), pick),
-    };
-    pick(w1, w2)
+        },
+    )
 }
 
-/// Lanes of the pair loop: four pairs at a time, so that with AVX2 one vector instruction
-/// does the work of four (the per-pair math is ~100 flops with two sqrt and two divisions).
+/// Lanes of the pair loop: four neighbours at a time, so that with AVX2 one vector
+/// instruction does the work of four (the per-pair math is ~100 flops with two sqrt and two
+/// divisions).
 const W: usize = 4;
 
-/// Signature of the pair kernel (generic or AVX2 build of the same source): evaluates pairs
-/// `k0..k0 + out.len()` into `out`; returns the largest overlap and the slot i of its pair
-/// (first in pair order on ties).
-pub type Kernel = fn(usize, &mut [PairOut], PairInput, &NeighbourList, &ForceCtx) -> (f64, usize);
+/// Signature of the strip kernel (generic or AVX2 build of the same source): all pairs of the
+/// first partners `lo..hi`, walls and damping of those particles; returns the largest overlap
+/// and its slot (first in processing order on ties).
+///
+/// # Safety
+/// No other thread may touch the force/torque slots of the strip of `lo..hi` and the next.
+pub type Kernel =
+    unsafe fn(usize, usize, PairInput, &NeighbourList, &ForceCtx, Out) -> (f64, usize);
 
 /// The kernel for this CPU. Both builds execute the same IEEE operations in the same order
 /// (no fused multiply-add: Rust never contracts), so results are bitwise identical.
@@ -197,76 +203,170 @@ pub fn kernel() -> Kernel {
     #[cfg(target_arch = "x86_64")]
     {
         if std::arch::is_x86_feature_detected!("avx2") {
-            return |k0, out, inp, nl, c| {
-                // SAFETY: AVX2 support was checked at run time just above.
-                unsafe { pair_forces_avx2(k0, out, inp, nl, c) }
+            return |lo, hi, inp, nl, c, out| {
+                // SAFETY: AVX2 support was checked at run time just above; the caller keeps
+                // the slot-range promise of `Kernel`.
+                unsafe { strip_avx2(lo, hi, inp, nl, c, out) }
             };
         }
     }
-    pair_forces
+    strip_portable
+}
+
+/// The portable build of the kernel.
+pub fn portable_kernel() -> Kernel {
+    strip_portable
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-unsafe fn pair_forces_avx2(
-    k0: usize,
-    out: &mut [PairOut],
+unsafe fn strip_avx2(
+    lo: usize,
+    hi: usize,
     inp: PairInput,
     nl: &NeighbourList,
     ctx: &ForceCtx,
+    out: Out,
 ) -> (f64, usize) {
-    pair_forces_body(k0, out, inp, nl, ctx)
+    strip_body(lo, hi, inp, nl, ctx, out)
 }
 
-fn pair_forces(
-    k0: usize,
-    out: &mut [PairOut],
+unsafe fn strip_portable(
+    lo: usize,
+    hi: usize,
     inp: PairInput,
     nl: &NeighbourList,
     ctx: &ForceCtx,
+    out: Out,
 ) -> (f64, usize) {
-    pair_forces_body(k0, out, inp, nl, ctx)
+    strip_body(lo, hi, inp, nl, ctx, out)
 }
 
-/// Pairs `k0..k0 + out.len()`, gathered four at a time into lane arrays and evaluated
-/// branch-free: a listed pair that does not touch (δ < 0) gives Fn = 0 and hence exactly zero
-/// force and `c`; padding lanes (past the end) pair slot 0 with itself through the far-away
-/// shift and are not stored.
+/// The law for one pair: `[Fx, Fy, Fz, cx, cy, cz, h]` with F the force on the first partner
+/// `i` (the second gets −F), `c = n × F` (n from j towards i) and `h = δ⁺/2`; the torques are
+/// `−(r_i − h)·c` on i and `−(r_j − h)·c` on j (lever arms to the middle of the overlap lens).
+/// Also returns the signed overlap δ. Branch-free: a listed pair that does not touch (δ < 0)
+/// gives Fn = 0 and hence exactly zero force and `c`.
 #[inline(always)]
-fn pair_forces_body(
-    k0: usize,
-    out: &mut [PairOut],
+#[allow(clippy::too_many_arguments)]
+fn pair_law(
+    d: [f64; 3],
+    vi: [f64; 3],
+    vj: [f64; 3],
+    wi: [f64; 3],
+    wj: [f64; 3],
+    ri: f64,
+    rj: f64,
+    pp: &PairParams,
+    xg: f64,
+) -> ([f64; 7], f64) {
+    let (dx, dy, dz) = (d[0], d[1], d[2]);
+    let dist = (dx * dx + dy * dy + dz * dz).sqrt();
+    let inv = 1.0 / dist;
+    let (nx, ny, nz) = (dx * inv, dy * inv, dz * inv); // from j towards i
+    let delta = ri + rj - dist;
+    let dp = fmax(delta, 0.0);
+    let h = 0.5 * dp;
+    let ai = ri - h;
+    let aj = rj - h;
+    // contact-point velocity of i minus that of j: vi − vj − (ai ωi + aj ωj) × n
+    let sx = ai * wi[0] + aj * wj[0];
+    let sy = ai * wi[1] + aj * wj[1];
+    let sz = ai * wi[2] + aj * wj[2];
+    let vx = vi[0] - vj[0] - (sy * nz - sz * ny);
+    let vy = vi[1] - vj[1] - (sz * nx - sx * nz);
+    let vz = vi[2] - vj[2] - (sx * ny - sy * nx);
+    let vn = vx * nx + vy * ny + vz * nz;
+    let (tx, ty, tz) = (vx - vn * nx, vy - vn * ny, vz - vn * nz);
+    let vt2 = tx * tx + ty * ty + tz * tz;
+    let sq = dp.sqrt();
+    let fnm = fmax(sq * (pp.k * dp - pp.gn * vn), 0.0);
+    let c = fmin(pp.mu * fnm / fmax(vt2.sqrt(), pp.v_reg), xg * sq);
+    let (fx, fy, fz) = (-c * tx, -c * ty, -c * tz);
+    (
+        [
+            fnm * nx + fx,
+            fnm * ny + fy,
+            fnm * nz + fz,
+            ny * fz - nz * fy,
+            nz * fx - nx * fz,
+            nx * fy - ny * fx,
+            h,
+        ],
+        delta,
+    )
+}
+
+/// max/min as one vector instruction (`f64::max` also handles NaN, which costs a compare and a
+/// blend per call; a NaN state is caught by the integrator's finiteness check anyway).
+#[inline(always)]
+fn fmax(a: f64, b: f64) -> f64 {
+    if a > b {
+        a
+    } else {
+        b
+    }
+}
+
+#[inline(always)]
+fn fmin(a: f64, b: f64) -> f64 {
+    if a < b {
+        a
+    } else {
+        b
+    }
+}
+
+/// Friction cap slope of the `linear_nohistory` ramp (∞ = pure regularised Coulomb).
+fn ramp_slope(pp: &PairParams) -> f64 {
+    if pp.x_gt > 0.0 {
+        pp.x_gt * pp.gn
+    } else {
+        f64::INFINITY
+    }
+}
+
+#[inline(always)]
+fn arr(v: Vector) -> [f64; 3] {
+    [v.x, v.y, v.z]
+}
+
+/// Strip kernel body: the strip's pairs in list order, four at a time (padding lanes past the
+/// end pair slot 0 with itself through the far-away shift and contribute exact zeros), each
+/// pair's force added to `i` and — unless the entry is one-sided — its reaction subtracted
+/// from `j`, lane by lane; then walls and damping of each `i` in slot order.
+#[inline(always)]
+unsafe fn strip_body(
+    lo: usize,
+    hi: usize,
     inp: PairInput,
     nl: &NeighbourList,
     ctx: &ForceCtx,
+    out: Out,
 ) -> (f64, usize) {
     let PairInput {
         pos,
         vel,
         omega,
         radius,
+        inv_mass,
     } = inp;
-    let pp = &ctx.pp;
-    let (k, gn, mu, v_reg) = (pp.k, pp.gn, pp.mu, pp.v_reg);
-    let xg = if pp.x_gt > 0.0 {
-        pp.x_gt * pp.gn
-    } else {
-        f64::INFINITY
-    };
+    let xg = ramp_slope(&ctx.pp);
     let mut worst = (f64::NEG_INFINITY, 0usize);
-    let entries = &nl.entries[k0..k0 + out.len()];
-    let firsts = &nl.pair_i[k0..k0 + out.len()];
     let pad = FAR_SHIFT << SLOT_BITS;
-    for ((ec, ic), oc) in entries
+    let (k0, k1) = (nl.start[lo] as usize, nl.start[hi] as usize);
+    for (ec, ic) in nl.entries[k0..k1]
         .chunks(W)
-        .zip(firsts.chunks(W))
-        .zip(out.chunks_mut(W))
+        .zip(nl.pair_i[k0..k1].chunks(W))
     {
         // (element-wise, not copy_from_slice: that became a memcpy call that spilled every
         // accumulator register around it)
         let e4: [u32; W] = std::array::from_fn(|l| ec.get(l).copied().unwrap_or(pad));
         let i: [usize; W] = std::array::from_fn(|l| ic.get(l).copied().unwrap_or(0) as usize);
         let j: [usize; W] = std::array::from_fn(|l| (e4[l] & SLOT_MASK) as usize);
+        // gather into lane arrays first, then one branch-free loop over the lanes: that is
+        // the shape LLVM turns into 4-wide vector code (with the gathers inside the lane loop
+        // it stayed scalar: measured 2.5× slower)
         let sh: [Vector; W] = std::array::from_fn(|l| ctx.shifts[(e4[l] >> SLOT_BITS) as usize]);
         let pi: [Vector; W] = std::array::from_fn(|l| pos[i[l]]);
         let pj: [Vector; W] = std::array::from_fn(|l| pos[j[l]]);
@@ -278,51 +378,90 @@ fn pair_forces_body(
         let rj: [f64; W] = std::array::from_fn(|l| radius[j[l]]);
         let d: [[f64; W]; 3] =
             std::array::from_fn(|c| std::array::from_fn(|l| pi[l][c] - sh[l][c] - pj[l][c]));
-        let vi: [[f64; W]; 3] = std::array::from_fn(|c| std::array::from_fn(|l| vvi[l][c]));
-        let vj: [[f64; W]; 3] = std::array::from_fn(|c| std::array::from_fn(|l| vvj[l][c]));
-        let wi: [[f64; W]; 3] = std::array::from_fn(|c| std::array::from_fn(|l| wwi[l][c]));
-        let wj: [[f64; W]; 3] = std::array::from_fn(|c| std::array::from_fn(|l| wwj[l][c]));
+        let lanes = |v: &[Vector; W]| -> [[f64; W]; 3] {
+            std::array::from_fn(|c| std::array::from_fn(|l| v[l][c]))
+        };
+        let (vi, vj, wi, wj) = (lanes(&vvi), lanes(&vvj), lanes(&wwi), lanes(&wwj));
         let mut res = [[0.0f64; 7]; W];
         let mut delta = [0.0f64; W];
         for l in 0..W {
-            let (dx, dy, dz) = (d[0][l], d[1][l], d[2][l]);
-            let dist = (dx * dx + dy * dy + dz * dz).sqrt();
-            let inv = 1.0 / dist;
-            let (nx, ny, nz) = (dx * inv, dy * inv, dz * inv); // from j towards i
-            delta[l] = ri[l] + rj[l] - dist;
-            let dp = delta[l].max(0.0);
-            let h = 0.5 * dp;
-            let ai = ri[l] - h;
-            let aj = rj[l] - h;
-            // contact-point velocity of i minus that of j: vi − vj − (ai ωi + aj ωj) × n
-            let sx = ai * wi[0][l] + aj * wj[0][l];
-            let sy = ai * wi[1][l] + aj * wj[1][l];
-            let sz = ai * wi[2][l] + aj * wj[2][l];
-            let vx = vi[0][l] - vj[0][l] - (sy * nz - sz * ny);
-            let vy = vi[1][l] - vj[1][l] - (sz * nx - sx * nz);
-            let vz = vi[2][l] - vj[2][l] - (sx * ny - sy * nx);
-            let vn = vx * nx + vy * ny + vz * nz;
-            let (tx, ty, tz) = (vx - vn * nx, vy - vn * ny, vz - vn * nz);
-            let vt2 = tx * tx + ty * ty + tz * tz;
-            let sq = dp.sqrt();
-            let fnm = (sq * (k * dp - gn * vn)).max(0.0);
-            let c = (mu * fnm / vt2.sqrt().max(v_reg)).min(xg * sq);
-            let (fx, fy, fz) = (-c * tx, -c * ty, -c * tz);
-            res[l] = [
-                fnm * nx + fx,
-                fnm * ny + fy,
-                fnm * nz + fz,
-                ny * fz - nz * fy,
-                nz * fx - nx * fz,
-                nx * fy - ny * fx,
-                h,
-            ];
+            let (r, dl) = pair_law(
+                [d[0][l], d[1][l], d[2][l]],
+                [vi[0][l], vi[1][l], vi[2][l]],
+                [vj[0][l], vj[1][l], vj[2][l]],
+                [wi[0][l], wi[1][l], wi[2][l]],
+                [wj[0][l], wj[1][l], wj[2][l]],
+                ri[l],
+                rj[l],
+                &ctx.pp,
+                xg,
+            );
+            res[l] = r;
+            delta[l] = dl;
         }
-        for (l, o) in oc.iter_mut().enumerate() {
-            *o = res[l];
-            if delta[l] > worst.0 {
-                worst = (delta[l], i[l]);
+        for l in 0..ec.len() {
+            let q = &res[l];
+            let (il, jl) = (i[l], j[l]);
+            let f = Vector::new(q[0], q[1], q[2]);
+            let c = Vector::new(q[3], q[4], q[5]);
+            out.add(il, f, -(radius[il] - q[6]) * c);
+            if e4[l] & ONE_SIDED == 0 {
+                out.add(jl, -f, -(radius[jl] - q[6]) * c);
             }
+            if delta[l] > worst.0 {
+                worst = (delta[l], il);
+            }
+        }
+    }
+    for i in lo..hi {
+        let (xi, v, ri) = (pos[i], vel[i], radius[i]);
+        let (mut f, mut t) = (Vector::ZERO, Vector::ZERO);
+        let mut wd = f64::NEG_INFINITY;
+        ctx.container.for_each_wall_contact(xi, ri, |_, dw, n| {
+            let (fw, tw) = wall_contact(dw, n, ri, v, omega[i], &ctx.pw);
+            f += fw;
+            t += tw;
+            wd = wd.max(dw);
+        });
+        if wd > worst.0 {
+            worst = (wd, i);
+        }
+        if ctx.damping > 0.0 {
+            f -= ctx.damping / inv_mass[i] * v;
+        }
+        out.add(i, f, t);
+    }
+    worst
+}
+
+/// The far pairs, serially in list order (scalar law, same operations as the lanes).
+///
+/// # Safety
+/// No other thread may touch the force/torque arrays meanwhile.
+unsafe fn far_pairs(inp: PairInput, nl: &NeighbourList, ctx: &ForceCtx, out: Out) -> (f64, usize) {
+    let pp = &ctx.pp;
+    let xg = ramp_slope(pp);
+    let mut worst = (f64::NEG_INFINITY, 0usize);
+    for (&i, &e) in nl.far_i.iter().zip(&nl.far_e) {
+        let (i, j) = (i as usize, (e & SLOT_MASK) as usize);
+        let sh = ctx.shifts[(e >> SLOT_BITS) as usize];
+        let (q, delta) = pair_law(
+            arr(inp.pos[i] - sh - inp.pos[j]),
+            arr(inp.vel[i]),
+            arr(inp.vel[j]),
+            arr(inp.omega[i]),
+            arr(inp.omega[j]),
+            inp.radius[i],
+            inp.radius[j],
+            pp,
+            xg,
+        );
+        let f = Vector::new(q[0], q[1], q[2]);
+        let c = Vector::new(q[3], q[4], q[5]);
+        out.add(i, f, -(inp.radius[i] - q[6]) * c);
+        out.add(j, -f, -(inp.radius[j] - q[6]) * c);
+        if delta > worst.0 {
+            worst = (delta, i);
         }
     }
     worst
@@ -358,7 +497,6 @@ mod tests {
             s.omega = Vector::new(0.1, -0.2 * (k % 5) as f64, 0.05);
         }
         let w = crate::medium::dem::DemWorld::new(bed.spec().dem_config(1), &states).unwrap();
-        let p = w.particles();
         let cfg = w.config();
         let ctx = ForceCtx {
             container: &cfg.container,
@@ -369,22 +507,49 @@ mod tests {
             inv_r_min: 1.0 / 0.003,
         };
         let nl = w.neighbour_list();
-        let inp = PairInput {
-            pos: &p.pos,
-            vel: &p.vel,
-            omega: &p.omega,
-            radius: &p.radius,
-        };
-        let fast = kernel();
-        let mut a = vec![[0.0; 7]; nl.pairs()];
+        assert!(nl.strip_count() > 4, "{} strips", nl.strip_count());
+        assert!(!nl.far_e.is_empty(), "periodic bed has wrapping pairs");
+        let mut a = w.particles().clone();
         let mut b = a.clone();
-        let wa = fast(0, &mut a, inp, nl, &ctx);
-        let wb = pair_forces(0, &mut b, inp, nl, &ctx);
-        assert_eq!(wa.0.to_bits(), wb.0.to_bits());
-        assert_eq!(wa.1, wb.1);
-        for (x, y) in a.iter().zip(&b) {
-            assert!(x.map(f64::to_bits) == y.map(f64::to_bits));
-        }
-        assert!(a.iter().filter(|q| q[0] != 0.0).count() > nl.pairs() / 2);
+        let wa = compute_with(kernel(), &mut a, nl, &ctx, None);
+        let wb = compute_with(portable_kernel(), &mut b, nl, &ctx, None);
+        assert_eq!(wa.ratio.to_bits(), wb.ratio.to_bits());
+        assert_eq!(wa.slot, wb.slot);
+        let bits = |v: &[Vector]| -> Vec<u64> {
+            v.iter()
+                .flat_map(|x| [x.x, x.y, x.z])
+                .map(f64::to_bits)
+                .collect()
+        };
+        assert_eq!(bits(&a.force), bits(&b.force));
+        assert_eq!(bits(&a.torque), bits(&b.torque));
+        assert!(a.force.iter().filter(|f| f.length() > 0.0).count() > a.len() / 2);
+    }
+
+    /// Newton's third law: the contact forces sum to zero up to rounding, so only walls
+    /// (here: the floor) and nothing else exert a net force on the bed.
+    #[test]
+    fn contact_forces_cancel_in_pairs() {
+        let bed = reference_bed().unwrap();
+        let w = crate::medium::dem::DemWorld::new(bed.spec().dem_config(1), &bed.states).unwrap();
+        let mut p = w.particles().clone();
+        let cfg = w.config();
+        let ctx = ForceCtx {
+            container: &cfg.container,
+            shifts: shift_table(&cfg.container),
+            pp: cfg.contact.particle_particle(),
+            pw: cfg.contact.particle_wall(),
+            damping: 0.0,
+            inv_r_min: 1.0 / 0.003,
+        };
+        compute(&mut p, w.neighbour_list(), &ctx, None);
+        let total: Vector = p.force.iter().copied().sum();
+        let floor = wall_reactions(&p, &ctx)[0];
+        let scale: f64 = p.force.iter().map(|f| f.length()).sum();
+        // rounding of ~1e5 terms of relative size 1e-16 each
+        assert!(
+            (total - floor).length() < 1e-12 * scale,
+            "{total} vs floor {floor}"
+        );
     }
 }

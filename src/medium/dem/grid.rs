@@ -1,11 +1,16 @@
 //! Neighbour search: a uniform grid (cell ≥ largest diameter + skin) used at rebuilds to sort
 //! particles by cell (memory locality) and to build half Verlet lists with a skin.
 //!
-//! Lists are *half* lists (each pair once, in the list of its lower slot `i`, with `j > i`):
-//! the force loop evaluates every pair once into a pair buffer (Newton's third law) and then
-//! gathers per particle in a fixed order, its own pairs (+) then the pairs where it is the
-//! second partner (−, the reverse list [`NeighbourList::rstart`]/[`NeighbourList::rpairs`],
-//! ascending pair index). No atomics, and results are bitwise independent of the thread count.
+//! Cells are numbered with z fastest and the horizontal axis with more cells slowest, so the
+//! slot order sweeps the bed in *layers* along that long axis. Lists are *half* lists (each
+//! pair once, in the list of its lower slot `i`, with `j > i`). Consecutive layers are grouped
+//! into **strips** ([`NeighbourList::strips`]) of a size that depends only on the particles,
+//! never on the thread count. A listed pair is *near* when `j` lies in the strip of `i` or the
+//! next one — every pair except those that wrap around a periodic long axis, which go to a
+//! short *far* list. The force loop (forces.rs) can then add each pair's reaction straight
+//! into particle `j` (Newton's third law) without atomics: even strips run in parallel, then
+//! odd strips, then the far pairs serially — a fixed order, so results are bitwise
+//! independent of the thread count.
 //! An entry packs the neighbour slot in the low 28 bits and the periodic image shift (0..9, see
 //! [`Container::shifts`]) in the high 4 bits.
 
@@ -15,7 +20,10 @@ use crate::math::Vector;
 use rayon::prelude::*;
 
 pub const SLOT_BITS: u32 = 28;
-pub const SLOT_MASK: u32 = (1 << SLOT_BITS) - 1;
+/// Flag bit of a one-sided entry (the neighbour is frozen and takes no reaction); slots use
+/// the 27 bits below it.
+pub const ONE_SIDED: u32 = 1 << 27;
+pub const SLOT_MASK: u32 = ONE_SIDED - 1;
 /// Shift code of "no periodic shift".
 pub const NO_SHIFT: u32 = 4;
 
@@ -25,6 +33,9 @@ pub struct Grid {
     pub n: [usize; 3],
     pub cell: [f64; 3],
     pub z0: f64,
+    /// The horizontal axis (0 = x, 1 = y) that varies slowest in the cell numbering: the one
+    /// with more cells, so that there are many layers to form strips from.
+    pub slow: usize,
 }
 
 impl Grid {
@@ -58,7 +69,44 @@ impl Grid {
         let nz = (((zhi - zlo) / min_cell).floor() as usize + 1).min(cap);
         n[2] = nz;
         cell[2] = min_cell;
-        Ok(Grid { n, cell, z0: zlo })
+        let slow = if n[1] > n[0] { 1 } else { 0 };
+        Ok(Grid {
+            n,
+            cell,
+            z0: zlo,
+            slow,
+        })
+    }
+
+    /// The horizontal axis that varies fastest after z.
+    #[inline]
+    fn fast(&self) -> usize {
+        1 - self.slow
+    }
+
+    /// Cell index of integer cell coordinates `[x, y, z]`.
+    #[inline]
+    pub fn index(&self, c: [usize; 3]) -> usize {
+        let f = self.fast();
+        c[2] + self.n[2] * (c[f] + self.n[f] * c[self.slow])
+    }
+
+    /// Integer cell coordinates `[x, y, z]` of a cell index.
+    #[inline]
+    pub fn coords(&self, cell: usize) -> [usize; 3] {
+        let f = self.fast();
+        let mut c = [0usize; 3];
+        c[2] = cell % self.n[2];
+        let r = cell / self.n[2];
+        c[f] = r % self.n[f];
+        c[self.slow] = r / self.n[f];
+        c
+    }
+
+    /// Cells per layer of the slow axis (layer `k` holds cells `k·stride .. (k+1)·stride`).
+    #[inline]
+    pub fn layer_stride(&self) -> usize {
+        self.n[2] * self.n[self.fast()]
     }
 
     #[inline]
@@ -78,8 +126,7 @@ impl Grid {
 
     #[inline]
     pub fn cell_of(&self, p: Vector) -> usize {
-        let c = self.coord(p);
-        c[0] + self.n[0] * (c[1] + self.n[1] * c[2])
+        self.index(self.coord(p))
     }
 
     pub fn cell_count(&self) -> usize {
@@ -87,59 +134,91 @@ impl Grid {
     }
 }
 
-/// Slot permutation that sorts particles by cell (counting sort, stable in slot order).
-pub fn cell_order(grid: &Grid, pos: &[Vector]) -> Vec<u32> {
-    let cells: Vec<u32> = pos.iter().map(|&p| grid.cell_of(p) as u32).collect();
-    let mut count = vec![0u32; grid.cell_count() + 1];
-    for &c in &cells {
-        count[c as usize + 1] += 1;
-    }
-    for k in 1..count.len() {
-        count[k] += count[k - 1];
-    }
+/// Sort key of a particle: its cell, with the frozen particles (active region) after all
+/// active ones (`key = cell + cell_count` for frozen).
+#[inline]
+pub fn sort_key(grid: &Grid, p: Vector, frozen: bool) -> u32 {
+    (grid.cell_of(p) + if frozen { grid.cell_count() } else { 0 }) as u32
+}
+
+/// Slot permutation that sorts particles by [`sort_key`] (counting sort, stable in slot
+/// order): active particles by cell, then frozen particles by cell.
+pub fn cell_order(grid: &Grid, pos: &[Vector], frozen: &[bool]) -> Vec<u32> {
+    let keys: Vec<u32> = pos
+        .iter()
+        .zip(frozen)
+        .map(|(&p, &f)| sort_key(grid, p, f))
+        .collect();
+    let mut count = key_starts(grid, &keys);
     let mut perm = vec![0u32; pos.len()];
-    for (slot, &c) in cells.iter().enumerate() {
+    for (slot, &c) in keys.iter().enumerate() {
         perm[count[c as usize] as usize] = slot as u32;
         count[c as usize] += 1;
     }
     perm
 }
 
-/// Half Verlet lists in CSR form, with the first partner of every pair and the reverse lists.
+/// First slot of every sort key (2 × cells + 1 entries) of particles sorted by key.
+pub fn key_starts(grid: &Grid, keys: &[u32]) -> Vec<u32> {
+    let mut start = vec![0u32; 2 * grid.cell_count() + 1];
+    for &c in keys {
+        start[c as usize + 1] += 1;
+    }
+    for k in 1..start.len() {
+        start[k] += start[k - 1];
+    }
+    start
+}
+
+/// Smallest number of particles in a strip (strips are whole layers of the slow axis; see
+/// the module docs). Small enough for many strips per thread at 1e4 particles, large enough
+/// that one strip's scheduling cost (~µs) is negligible against its work (~50 µs).
+const MIN_STRIP: u32 = 512;
+
+/// Half Verlet lists in CSR form, split into near pairs (by first partner) and far pairs, for
+/// the active particles (slots `0..active`); frozen particles have no lists of their own.
 #[derive(Clone, Debug, Default)]
 pub struct NeighbourList {
-    /// Pairs of slot `i` are `entries[start[i]..start[i + 1]]` (all with `j > i`).
+    /// Number of active particles (they occupy the first slots).
+    pub active: usize,
+    /// Pairs of active slot `i` are `entries[start[i]..start[i + 1]]`: first the near pairs
+    /// (active `j > i` in the strip of `i` or the next: the reaction goes to `j`), then the
+    /// *one-sided* pairs with frozen particles, flagged [`ONE_SIDED`] (no reaction: frozen
+    /// particles do not move).
     pub start: Vec<u32>,
     pub entries: Vec<u32>,
-    /// `pair_i[k]`: the first partner `i` of pair `k`.
+    /// `pair_i[k]`: the first partner of `entries[k]`.
     pub pair_i: Vec<u32>,
-    /// Pairs in which slot `j` is the second partner: `rpairs[rstart[j]..rstart[j + 1]]`,
-    /// ascending pair index.
-    pub rstart: Vec<u32>,
-    pub rpairs: Vec<u32>,
+    /// Strip `s` holds slots `strips[s]..strips[s + 1]`.
+    pub strips: Vec<u32>,
+    /// Far pairs (wrapping around the periodic slow axis): first partner and entry, in slot
+    /// order of the first partner.
+    pub far_i: Vec<u32>,
+    pub far_e: Vec<u32>,
 }
 
 impl NeighbourList {
-    /// Builds lists of all pairs closer than `r_i + r_j + skin` (surface gap < skin), each
-    /// pair once (in the list of its lower slot).
-    /// Particles must already be sorted by `grid` cells (see [`cell_order`]).
+    /// Builds lists of all pairs closer than `r_i + r_j + skin` (surface gap < skin) with at
+    /// least one active partner, each pair once (in the list of its lower slot, which is the
+    /// active one). Particles must already be sorted by [`cell_order`].
     pub fn build(
         grid: &Grid,
         c: &Container,
         pos: &[Vector],
         radius: &[f64],
+        frozen: &[bool],
         skin: f64,
         pool: Option<&rayon::ThreadPool>,
     ) -> NeighbourList {
-        let n = pos.len();
-        let cells: Vec<u32> = pos.iter().map(|&p| grid.cell_of(p) as u32).collect();
-        let mut cell_start = vec![0u32; grid.cell_count() + 1];
-        for &cc in &cells {
-            cell_start[cc as usize + 1] += 1;
-        }
-        for k in 1..cell_start.len() {
-            cell_start[k] += cell_start[k - 1];
-        }
+        let keys: Vec<u32> = pos
+            .iter()
+            .zip(frozen)
+            .map(|(&p, &f)| sort_key(grid, p, f))
+            .collect();
+        let cell_start = key_starts(grid, &keys);
+        let ncell = grid.cell_count();
+        let n = cell_start[ncell] as usize; // active particles
+        let strips = strips_of(grid, &cell_start[..=ncell]);
         let shifts = c.shifts();
         let [nx, ny, nz] = grid.n;
         const CHUNK: usize = 2048;
@@ -148,12 +227,19 @@ impl NeighbourList {
             let hi = (lo + CHUNK).min(n);
             let mut counts = Vec::with_capacity(hi - lo);
             let mut list = Vec::with_capacity((hi - lo) * 16);
+            let mut one_sided = Vec::with_capacity(16);
+            let mut far = Vec::new();
+            let mut s = strips.partition_point(|&b| b as usize <= lo) - 1;
             for i in lo..hi {
+                while i >= strips[s + 1] as usize {
+                    s += 1;
+                }
+                let near_end = strips[(s + 2).min(strips.len() - 1)];
                 let before = list.len();
                 let xi = pos[i];
                 let ri = radius[i] + skin;
-                let ci = cells[i] as usize;
-                let (cx, cy, cz) = (ci % nx, (ci / nx) % ny, ci / (nx * ny));
+                one_sided.clear();
+                let [cx, cy, cz] = grid.coords(keys[i] as usize);
                 for dz in -1i64..=1 {
                     let z = cz as i64 + dz;
                     if z < 0 || z >= nz as i64 {
@@ -169,9 +255,9 @@ impl NeighbourList {
                                 Some(v) => v,
                                 None => continue,
                             };
-                            let s = (sx + 3 * sy) as usize;
-                            let cell = x + nx * (y + ny * z as usize);
-                            let xs = xi - shifts[s];
+                            let sh = (sx + 3 * sy) as usize;
+                            let cell = grid.index([x, y, z as usize]);
+                            let xs = xi - shifts[sh];
                             let (a, b) = (cell_start[cell], cell_start[cell + 1]);
                             for j in a..b {
                                 let ju = j as usize;
@@ -180,17 +266,31 @@ impl NeighbourList {
                                 }
                                 let cut = ri + radius[ju];
                                 if (xs - pos[ju]).length_squared() < cut * cut {
-                                    list.push(j | ((s as u32) << SLOT_BITS));
+                                    let e = j | ((sh as u32) << SLOT_BITS);
+                                    if j < near_end {
+                                        list.push(e);
+                                    } else {
+                                        far.push((i as u32, e));
+                                    }
+                                }
+                            }
+                            let (a, b) = (cell_start[ncell + cell], cell_start[ncell + cell + 1]);
+                            for j in a..b {
+                                let cut = ri + radius[j as usize];
+                                if (xs - pos[j as usize]).length_squared() < cut * cut {
+                                    one_sided.push(j | ONE_SIDED | ((sh as u32) << SLOT_BITS));
                                 }
                             }
                         }
                     }
                 }
+                list.extend_from_slice(&one_sided);
                 counts.push((list.len() - before) as u32);
             }
-            (counts, list)
+            (counts, list, far)
         };
-        let chunks: Vec<(Vec<u32>, Vec<u32>)> = match pool {
+        type Chunk = (Vec<u32>, Vec<u32>, Vec<(u32, u32)>);
+        let chunks: Vec<Chunk> = match pool {
             Some(pool) => {
                 pool.install(|| (0..n.div_ceil(CHUNK)).into_par_iter().map(chunk).collect())
             }
@@ -199,14 +299,19 @@ impl NeighbourList {
         let total: usize = chunks.iter().map(|c| c.1.len()).sum();
         let mut start = Vec::with_capacity(n + 1);
         let mut entries = Vec::with_capacity(total);
+        let (mut far_i, mut far_e) = (Vec::new(), Vec::new());
         start.push(0u32);
-        for (counts, list) in chunks {
+        for (counts, list, far) in chunks {
             let mut acc = *start.last().unwrap_or(&0);
             for k in counts {
                 acc += k;
                 start.push(acc);
             }
             entries.extend_from_slice(&list);
+            for (i, e) in far {
+                far_i.push(i);
+                far_e.push(e);
+            }
         }
         let mut pair_i = Vec::with_capacity(total);
         for i in 0..n {
@@ -215,42 +320,53 @@ impl NeighbourList {
                 (start[i + 1] - start[i]) as usize,
             ));
         }
-        // reverse lists: counting sort of the pairs by second partner (stable: ascending k)
-        let mut rstart = vec![0u32; n + 1];
-        for &e in &entries {
-            rstart[(e & SLOT_MASK) as usize + 1] += 1;
-        }
-        for k in 1..rstart.len() {
-            rstart[k] += rstart[k - 1];
-        }
-        let mut fill = rstart.clone();
-        let mut rpairs = vec![0u32; total];
-        for (k, &e) in entries.iter().enumerate() {
-            let j = (e & SLOT_MASK) as usize;
-            rpairs[fill[j] as usize] = k as u32;
-            fill[j] += 1;
-        }
         NeighbourList {
+            active: n,
             start,
             entries,
             pair_i,
-            rstart,
-            rpairs,
+            strips,
+            far_i,
+            far_e,
         }
     }
 
     /// Number of pairs (each counted once).
     pub fn pairs(&self) -> usize {
-        self.entries.len()
+        self.entries.len() + self.far_e.len()
+    }
+
+    /// Number of strips.
+    pub fn strip_count(&self) -> usize {
+        self.strips.len() - 1
     }
 
     pub fn bytes(&self) -> usize {
         4 * (self.start.len()
-            + self.entries.len()
             + self.pair_i.len()
-            + self.rstart.len()
-            + self.rpairs.len())
+            + self.entries.len()
+            + self.strips.len()
+            + self.far_i.len()
+            + self.far_e.len())
     }
+}
+
+/// Strip boundaries (slots) of the active particles (`cell_start` of their cells): whole
+/// layers of the slow axis, grouped until a strip holds at least [`MIN_STRIP`] particles (the
+/// last strip takes what remains).
+fn strips_of(grid: &Grid, cell_start: &[u32]) -> Vec<u32> {
+    let stride = grid.layer_stride();
+    let layers = grid.n[grid.slow];
+    let n = *cell_start.last().unwrap_or(&0);
+    let mut strips = vec![0u32];
+    for k in 1..layers {
+        let b = cell_start[k * stride];
+        if b - strips.last().copied().unwrap_or(0) >= MIN_STRIP && n - b >= MIN_STRIP {
+            strips.push(b);
+        }
+    }
+    strips.push(n);
+    strips
 }
 
 /// Neighbour cell index along one axis and its shift code (0: −L, 1: none, 2: +L): the image

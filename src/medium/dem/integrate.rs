@@ -12,10 +12,12 @@ use rayon::prelude::*;
 
 const CHUNK: usize = 4096;
 
-/// Half kick + drift. Returns the largest squared displacement since `x_ref` (the positions at
-/// the last neighbour-list build).
+/// Half kick + drift of the active particles (slots `0..active`; frozen ones stay at rest).
+/// Returns the largest squared displacement since `x_ref` (the positions at the last
+/// neighbour-list build).
 pub fn kick_drift(
     p: &mut Particles,
+    active: usize,
     x_ref: &[Vector],
     dt: f64,
     g: Vector,
@@ -49,6 +51,7 @@ pub fn kick_drift(
         }
         worst
     };
+    let (pos, vel, omega) = (&mut pos[..active], &mut vel[..active], &mut omega[..active]);
     match pool {
         Some(pool) => pool.install(|| {
             pos.par_chunks_mut(CHUNK)
@@ -68,10 +71,11 @@ pub fn kick_drift(
     }
 }
 
-/// Second half kick. Returns the largest squared speed and the first slot whose state is not
-/// finite (NaN/inf), if any.
+/// Second half kick of the active particles (slots `0..active`). Returns the largest squared
+/// speed and the first slot whose state is not finite (NaN/inf), if any.
 pub fn kick(
     p: &mut Particles,
+    active: usize,
     dt: f64,
     g: Vector,
     pool: Option<&rayon::ThreadPool>,
@@ -117,6 +121,7 @@ pub fn kick(
         };
         (a.0.max(b.0), bad)
     };
+    let (vel, omega) = (&mut vel[..active], &mut omega[..active]);
     match pool {
         Some(pool) => pool.install(|| {
             vel.par_chunks_mut(CHUNK)

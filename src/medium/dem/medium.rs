@@ -90,7 +90,22 @@ impl Medium for DemMedium {
             )));
         }
         self.world.begin_step()?;
+        self.world.update_activity(&self.coupler.regions)?;
         self.world.compute_forces()
+    }
+
+    fn active_fraction(&self) -> Option<f64> {
+        self.world
+            .config()
+            .activity
+            .map(|_| self.world.active_fraction())
+    }
+
+    fn mean_active_fraction(&self) -> Option<f64> {
+        self.world
+            .config()
+            .activity
+            .map(|_| self.world.mean_active_fraction())
     }
 
     /// Total linear momentum of the particles at the world's current velocities (after

@@ -9,6 +9,7 @@
 //! [`DemWorld::add_force`] (the robot coupling adds its reactions here), then
 //! [`DemWorld::finish_step`] (second half kick + watchdog). [`DemWorld::step`] does all three.
 
+pub mod activity;
 pub mod bed;
 pub mod bedfile;
 pub mod bench;
@@ -24,6 +25,7 @@ pub mod query;
 pub mod vtk;
 pub mod watchdog;
 
+pub use activity::ActivityParams;
 pub use bed::{build_bed, Bed, BedSpec};
 pub use contact::{hertz_coulomb_force, ContactParams, PairParams};
 pub use container::Container;
@@ -53,6 +55,8 @@ pub struct DemConfig {
     pub watchdog: WatchdogParams,
     /// Global viscous damping rate (1/s), force −γ·m·v; 0 for physics, > 0 to settle beds.
     pub damping: f64,
+    /// The active region (frozen far-away particles at rest); `None` = every particle moves.
+    pub activity: Option<ActivityParams>,
 }
 
 impl DemConfig {
@@ -66,6 +70,7 @@ impl DemConfig {
             threads: 1,
             watchdog: WatchdogParams::default(),
             damping: 0.0,
+            activity: None,
         }
     }
 }
@@ -75,8 +80,6 @@ pub struct DemWorld {
     cfg: DemConfig,
     p: Particles,
     nl: NeighbourList,
-    /// Per-pair force scratch of the force loop (one entry per list pair).
-    pair_buf: Vec<forces::PairOut>,
     grid: Grid,
     cell_start: Vec<u32>,
     x_ref: Vec<Vector>,
@@ -93,6 +96,18 @@ pub struct DemWorld {
     ke_floor: f64,
     last_overlap: OverlapMax,
     r_min: f64,
+    /// Time each particle (by id) has been at rest outside the wake distance (s).
+    rest_time: Vec<f64>,
+    /// Where each particle (by id) was when it last moved (active region).
+    anchor: Vec<Vector>,
+    /// Steps since the last activity update.
+    since_activity: u32,
+    /// Frozen particles (ids) that received an external force: woken at the next update.
+    touched_frozen: Vec<u32>,
+    /// Body contacts with frozen particles so far (each is one step of a lost force).
+    frozen_contacts: u64,
+    /// Sum over finished steps of the active fraction.
+    active_sum: f64,
 }
 
 impl DemWorld {
@@ -102,6 +117,9 @@ impl DemWorld {
         cfg.contact.validate("DEM")?;
         if states.is_empty() {
             return Err(Error::input("DEM world needs at least one particle"));
+        }
+        if let Some(a) = &cfg.activity {
+            a.validate("medium.active_region")?;
         }
         if !(cfg.skin > 0.0 && cfg.skin.is_finite()) || cfg.threads == 0 {
             return Err(Error::input(format!(
@@ -141,11 +159,11 @@ impl DemWorld {
             cfg,
             p,
             nl: NeighbourList::default(),
-            pair_buf: Vec::new(),
             grid: Grid {
                 n: [1; 3],
                 cell: [1.0; 3],
                 z0: 0.0,
+                slow: 0,
             },
             cell_start: Vec::new(),
             x_ref: Vec::new(),
@@ -158,6 +176,12 @@ impl DemWorld {
             ke_ref: 0.0,
             last_overlap: OverlapMax::default(),
             r_min: p_r_min,
+            rest_time: vec![0.0; states.len()],
+            anchor: states.iter().map(|s| s.pos).collect(),
+            since_activity: 0,
+            touched_frozen: Vec::new(),
+            frozen_contacts: 0,
+            active_sum: 0.0,
         };
         w.rebuild()?;
         w.ke_ref = w.p.kinetic_energy();
@@ -176,24 +200,24 @@ impl DemWorld {
         }
         let dmax = 2.0 * self.p.radius.iter().cloned().fold(0.0, f64::max);
         let grid = Grid::new(&self.cfg.container, dmax + self.skin, &self.p.pos)?;
-        let perm = grid::cell_order(&grid, &self.p.pos);
+        let perm = grid::cell_order(&grid, &self.p.pos, &self.p.frozen);
         self.p.permute(&perm);
         self.nl = NeighbourList::build(
             &grid,
             &self.cfg.container,
             &self.p.pos,
             &self.p.radius,
+            &self.p.frozen,
             self.skin,
             self.pool.as_ref(),
         );
-        let mut cs = vec![0u32; grid.cell_count() + 1];
-        for &x in &self.p.pos {
-            cs[grid.cell_of(x) + 1] += 1;
-        }
-        for k in 1..cs.len() {
-            cs[k] += cs[k - 1];
-        }
-        self.cell_start = cs;
+        let na = self.nl.active;
+        self.p.force[na..].fill(Vector::ZERO);
+        self.p.torque[na..].fill(Vector::ZERO);
+        let keys: Vec<u32> = (0..self.p.len())
+            .map(|s| grid::sort_key(&grid, self.p.pos[s], self.p.frozen[s]))
+            .collect();
+        self.cell_start = grid::key_starts(&grid, &keys);
         self.grid = grid;
         self.x_ref.clone_from(&self.p.pos);
         self.rebuilds += 1;
@@ -208,7 +232,14 @@ impl DemWorld {
     /// some particle moved more than skin/2 since the last one.
     pub fn begin_step(&mut self) -> Result<()> {
         let g = self.g();
-        let d2 = integrate::kick_drift(&mut self.p, &self.x_ref, self.dt, g, self.pool.as_ref());
+        let d2 = integrate::kick_drift(
+            &mut self.p,
+            self.nl.active,
+            &self.x_ref,
+            self.dt,
+            g,
+            self.pool.as_ref(),
+        );
         if !d2.is_finite() || d2 > 0.25 * self.skin * self.skin {
             if !d2.is_finite() {
                 // the kick check of the last step missed it only if forces went non-finite
@@ -231,13 +262,7 @@ impl DemWorld {
     /// Contact and wall forces at the drifted positions (overwrites external forces).
     pub fn compute_forces(&mut self) -> Result<()> {
         let ctx = ctx_of(&self.cfg, self.r_min);
-        let worst = forces::compute(
-            &mut self.p,
-            &self.nl,
-            &ctx,
-            &mut self.pair_buf,
-            self.pool.as_ref(),
-        );
+        let worst = forces::compute(&mut self.p, &self.nl, &ctx, self.pool.as_ref());
         self.last_overlap = worst;
         if worst.ratio.is_nan() || worst.ratio > self.cfg.watchdog.max_overlap {
             return Err(watchdog::overlap(
@@ -255,16 +280,31 @@ impl DemWorld {
 
     /// Adds an external force (at the centre) and torque to particle `id`, after
     /// [`compute_forces`](Self::compute_forces) and before [`finish_step`](Self::finish_step).
+    /// A frozen particle takes no force (it does not move); it is woken at the next step.
     #[inline]
     pub fn add_force(&mut self, id: u32, force: Vector, torque: Vector) {
         let s = self.p.slot_of[id as usize] as usize;
+        if self.p.frozen[s] {
+            self.touch_frozen(id);
+            return;
+        }
         self.p.force[s] += force;
         self.p.torque[s] += torque;
     }
 
-    /// Adds force `f` acting at world point `at` (e.g. a body contact point) to particle `id`.
+    fn touch_frozen(&mut self, id: u32) {
+        self.touched_frozen.push(id);
+        self.frozen_contacts += 1;
+    }
+
+    /// Adds force `f` acting at world point `at` (e.g. a body contact point) to particle `id`
+    /// (nothing for a frozen particle, which is woken at the next step).
     pub fn add_force_at(&mut self, id: u32, f: Vector, at: Vector) {
         let s = self.p.slot_of[id as usize] as usize;
+        if self.p.frozen[s] {
+            self.touch_frozen(id);
+            return;
+        }
         // lever from the centre to the image of `at` nearest the particle
         let pos = self.p.pos[s];
         let r = self.nearest_image(at, pos);
@@ -275,9 +315,11 @@ impl DemWorld {
     /// Second half kick, then the watchdog.
     pub fn finish_step(&mut self) -> Result<()> {
         let g = self.g();
-        let (_vmax2, bad) = integrate::kick(&mut self.p, self.dt, g, self.pool.as_ref());
+        let (_vmax2, bad) =
+            integrate::kick(&mut self.p, self.nl.active, self.dt, g, self.pool.as_ref());
         self.step += 1;
         self.time += self.dt;
+        self.active_sum += self.active_fraction();
         if let Some(s) = bad {
             return Err(watchdog::non_finite(
                 self.step,
@@ -307,6 +349,97 @@ impl DemWorld {
             self.ke_ref = ke;
         }
         Ok(())
+    }
+
+    /// The active-region update (see [`activity`]): every `update_every_steps` calls (and at
+    /// once when a frozen particle was touched), freezes particles at rest outside the wake
+    /// distance of the `regions` boxes and wakes those near them or next to fast neighbours;
+    /// rebuilds the lists when anything changed. Call between [`begin_step`](Self::begin_step)
+    /// and [`compute_forces`](Self::compute_forces). Does nothing without an active region.
+    pub fn update_activity(&mut self, regions: &[(Vector, Vector)]) -> Result<()> {
+        let Some(a) = self.cfg.activity else {
+            return Ok(());
+        };
+        self.since_activity += 1;
+        if self.since_activity < a.update_every_steps && self.touched_frozen.is_empty() {
+            return Ok(());
+        }
+        let elapsed = self.since_activity as f64 * self.dt;
+        self.since_activity = 0;
+        let n = self.p.len();
+        let mut wake = vec![false; n];
+        for id in self.touched_frozen.drain(..) {
+            wake[self.p.slot_of[id as usize] as usize] = true;
+        }
+        // moving particles: re-anchor, and wake their frozen neighbours
+        let lim2 = a.sleep_displacement_m * a.sleep_displacement_m;
+        let mut moving = vec![false; self.nl.active];
+        for (i, m) in moving.iter_mut().enumerate() {
+            let id = self.p.id[i] as usize;
+            let x = self.nearest_image(self.p.pos[i], self.anchor[id]);
+            if (x - self.anchor[id]).length_squared() > lim2 {
+                *m = true;
+                self.anchor[id] = self.p.pos[i];
+                let nl = &self.nl;
+                for &e in &nl.entries[nl.start[i] as usize..nl.start[i + 1] as usize] {
+                    if e & grid::ONE_SIDED != 0 {
+                        wake[(e & grid::SLOT_MASK) as usize] = true;
+                    }
+                }
+            }
+        }
+        let mut changed = false;
+        for (s, wake_s) in wake.iter().enumerate() {
+            let x = self.p.pos[s];
+            let reach = a.wake_distance_m + self.p.radius[s];
+            let near = regions.iter().any(|&(lo, hi)| {
+                let xi = self.nearest_image(x, 0.5 * (lo + hi));
+                activity::box_distance2(xi, lo, hi) <= reach * reach
+            });
+            let id = self.p.id[s] as usize;
+            if self.p.frozen[s] {
+                if near || *wake_s {
+                    self.p.frozen[s] = false;
+                    self.rest_time[id] = 0.0;
+                    self.anchor[id] = x;
+                    changed = true;
+                }
+            } else if near || moving[s] {
+                self.rest_time[id] = 0.0;
+            } else {
+                self.rest_time[id] += elapsed;
+                if self.rest_time[id] >= a.sleep_time_s {
+                    self.p.frozen[s] = true;
+                    self.p.vel[s] = Vector::ZERO;
+                    self.p.omega[s] = Vector::ZERO;
+                    changed = true;
+                }
+            }
+        }
+        if changed {
+            self.rebuild()?;
+        }
+        Ok(())
+    }
+
+    /// Fraction of the particles that are active (1 without an active region).
+    pub fn active_fraction(&self) -> f64 {
+        self.nl.active as f64 / self.p.len() as f64
+    }
+
+    /// Time average of [`active_fraction`](Self::active_fraction) over the steps so far.
+    pub fn mean_active_fraction(&self) -> f64 {
+        if self.step == 0 {
+            self.active_fraction()
+        } else {
+            self.active_sum / self.step as f64
+        }
+    }
+
+    /// Body contacts that found a frozen particle (its force for that step was dropped and
+    /// it was woken); 0 when the wake distance does its job.
+    pub fn frozen_contacts(&self) -> u64 {
+        self.frozen_contacts
     }
 
     /// One full step with no external forces.
@@ -401,10 +534,7 @@ impl DemWorld {
     pub fn bytes_per_particle(&self) -> f64 {
         let n = self.p.len() as f64;
         (Particles::bytes_per_particle() + std::mem::size_of::<Vector>()) as f64
-            + (self.nl.bytes()
-                + std::mem::size_of::<forces::PairOut>() * self.pair_buf.capacity()
-                + 4 * self.cell_start.len()) as f64
-                / n
+            + (self.nl.bytes() + 4 * self.cell_start.len()) as f64 / n
     }
     /// The current Verlet lists (slot indices).
     pub fn neighbour_list(&self) -> &NeighbourList {

@@ -23,6 +23,9 @@ pub struct Particles {
     pub inv_inertia: Vec<f64>,
     pub id: Vec<u32>,
     pub slot_of: Vec<u32>,
+    /// Frozen by the active region (see `activity.rs`): at rest, not integrated, its forces
+    /// not computed. Right after a neighbour rebuild the frozen slots are the last ones.
+    pub frozen: Vec<bool>,
 }
 
 /// One particle's state, in id order, as stored in bed files.
@@ -45,9 +48,9 @@ impl Particles {
 
     /// Builds the arrays from states given in id order (id = index).
     pub fn from_states(states: &[ParticleState]) -> Result<Self> {
-        if states.len() >= (1 << 28) {
+        if states.len() >= (1 << 27) {
             return Err(Error::input(format!(
-                "{} particles exceed the limit of 2^28 (neighbour lists pack ids in 28 bits)",
+                "{} particles exceed the limit of 2^27 (neighbour lists pack ids in 27 bits)",
                 states.len()
             )));
         }
@@ -70,6 +73,7 @@ impl Particles {
             p.inv_inertia.push(1.0 / (0.4 * m * s.radius * s.radius));
             p.id.push(i as u32);
             p.slot_of.push(i as u32);
+            p.frozen.push(false);
         }
         let n = p.len();
         p.force = vec![Vector::ZERO; n];
@@ -113,6 +117,7 @@ impl Particles {
         apply(&mut self.inv_mass, perm);
         apply(&mut self.inv_inertia, perm);
         apply(&mut self.id, perm);
+        apply(&mut self.frozen, perm);
         for (slot, &id) in self.id.iter().enumerate() {
             self.slot_of[id as usize] = slot as u32;
         }
@@ -130,7 +135,7 @@ impl Particles {
 
     /// Approximate memory per particle of these arrays (bytes).
     pub fn bytes_per_particle() -> usize {
-        5 * std::mem::size_of::<Vector>() + 4 * 8 + 2 * 4
+        5 * std::mem::size_of::<Vector>() + 4 * 8 + 2 * 4 + 1
     }
 }
 

@@ -61,8 +61,11 @@ impl DemWorld {
             for y in range[1].0..=range[1].1 {
                 for x in range[0].0..=range[0].1 {
                     let (xu, yu) = (x.rem_euclid(g.n[0] as i64), y.rem_euclid(g.n[1] as i64));
-                    let cell = xu as usize + g.n[0] * (yu as usize + g.n[1] * z as usize);
-                    for s in self.cell_start[cell]..self.cell_start[cell + 1] {
+                    let cell = g.index([xu as usize, yu as usize, z as usize]);
+                    let frozen_cell = cell + g.cell_count();
+                    let active = self.cell_start[cell]..self.cell_start[cell + 1];
+                    let frozen = self.cell_start[frozen_cell]..self.cell_start[frozen_cell + 1];
+                    for s in active.chain(frozen) {
                         let s = s as usize;
                         let pos = self.nearest_image(self.p.pos[s], centre);
                         let r = self.p.radius[s];

@@ -1,0 +1,211 @@
+//! The DEM active region: particles far from the robot and at rest are frozen.
+//!
+//! What must hold: (1) the rule itself — every particle near a region box is active, particles
+//! at rest far from it freeze, frozen ones do not move; (2) the physics near the robot is
+//! unchanged — the drag on a rod dragged through a bed whose far field freezes equals the drag
+//! with every particle moving, within the run-to-run spread of a chaotic granular flow; (3) determinism — 1 and 2
+//! threads give bitwise identical states with freezing and waking going on.
+
+use parry3d_f64::shape::SharedShape;
+use sandswim::coupling::overlapping_particles;
+use sandswim::math::{Pose, Vector};
+use sandswim::medium::dem::activity::box_distance2;
+use sandswim::medium::dem::bench::reference_bed;
+use sandswim::medium::dem::particles::SplitMix64;
+use sandswim::medium::dem::{build_bed, ActivityParams, Bed, BedSpec, DemMedium, DemWorld};
+use sandswim::medium::{LinkShapes, LinkState, Medium, Wrench};
+
+fn quick_activity() -> ActivityParams {
+    ActivityParams {
+        wake_distance_m: 0.015,
+        sleep_displacement_m: 1e-4,
+        sleep_time_s: 1e-3,
+        update_every_steps: 10,
+    }
+}
+
+/// One step of a world with a fixed region box, the sequence the DEM medium uses.
+fn step(w: &mut DemWorld, region: (Vector, Vector)) {
+    w.begin_step().unwrap();
+    w.update_activity(&[region]).unwrap();
+    w.compute_forces().unwrap();
+    w.finish_step().unwrap();
+}
+
+#[test]
+fn particles_near_the_region_stay_active_and_far_ones_at_rest_freeze() {
+    let bed = reference_bed().unwrap();
+    let mut cfg = bed.spec().dem_config(1);
+    cfg.dt = Some(1e-5);
+    let a = quick_activity();
+    cfg.activity = Some(a);
+    let mut w = DemWorld::new(cfg, &bed.states).unwrap();
+    let region = (Vector::new(0.05, 0.05, 0.06), Vector::new(0.07, 0.07, 0.08));
+    for _ in 0..300 {
+        step(&mut w, region);
+    }
+    let p = w.particles();
+    let mut near_active = 0;
+    for s in 0..p.len() {
+        let reach = a.wake_distance_m + p.radius[s];
+        let near = box_distance2(p.pos[s], region.0, region.1) <= reach * reach;
+        if near {
+            assert!(
+                !p.frozen[s],
+                "particle {} near the region is frozen",
+                p.id[s]
+            );
+            near_active += 1;
+        }
+        if p.frozen[s] {
+            assert_eq!(p.vel[s], Vector::ZERO);
+            assert_eq!(p.omega[s], Vector::ZERO);
+        }
+    }
+    let f = w.active_fraction();
+    eprintln!(
+        "{} particles, {near_active} near the region, active fraction {f:.3}",
+        p.len()
+    );
+    // the settled bed is at rest (it vibrates by µm, far below the 0.1 mm displacement
+    // threshold) almost everywhere: little beyond the region and its wake distance (≈ 7 % of
+    // the bed's volume) may stay active
+    assert!(near_active > 100);
+    assert!(f < 0.25, "active fraction {f}");
+}
+
+const SPEC: &str = r#"
+seed = 3
+[container]
+size = [0.2, 0.05, 0.2]
+periodic = [true, true]
+[particles]
+diameter = 0.006
+density = 1030.0
+fill_height = 0.06
+distribution = { kind = "uniform", half_width = 0.05 }
+"#;
+
+const DT: f64 = 1e-5;
+
+/// Mean drag on a 12 × 30 × 12 mm box moved at 0.1 m/s through 20 mm at 3.5 cm depth
+/// (as tests/coupling_rod_drag.rs), averaged over the last 12 mm; and the mean active
+/// fraction.
+fn drag(bed: &Bed, activity: Option<ActivityParams>) -> (f64, f64) {
+    let mut cfg = bed.spec().dem_config(1);
+    cfg.dt = Some(DT);
+    cfg.activity = activity;
+    let shapes = vec![LinkShapes {
+        name: "rod".into(),
+        shapes: vec![(Pose::IDENTITY, SharedShape::cuboid(0.006, 0.015, 0.006))],
+    }];
+    let speed = 0.1;
+    let start = Vector::new(0.05, 0.025, bed.meta.surface_height - 0.035);
+    let link = |t: f64| {
+        let c = start + Vector::X * (speed * t);
+        LinkState {
+            pose: Pose::translation(c.x, c.y, c.z),
+            com: c,
+            linvel: Vector::X * speed,
+            angvel: Vector::ZERO,
+        }
+    };
+    let w = DemWorld::new(cfg.clone(), &bed.states).unwrap();
+    let remove = overlapping_particles(&w, &[link(0.0)], &shapes);
+    let keep: Vec<_> = (0..bed.states.len())
+        .filter(|i| remove.binary_search(&(*i as u32)).is_err())
+        .map(|i| bed.states[i])
+        .collect();
+    let mut m = DemMedium::new(DemWorld::new(cfg, &keep).unwrap(), DT).unwrap();
+    let (travel, window) = (0.02, 0.012);
+    let steps = (travel / speed / DT).round() as usize;
+    let from = ((travel - window) / speed / DT).round() as usize;
+    let mut sum = 0.0;
+    let mut active = 0.0;
+    for k in 0..steps {
+        let mut out = [Wrench::ZERO];
+        m.link_wrenches(k as f64 * DT, &[link(k as f64 * DT)], &shapes, &mut out)
+            .unwrap();
+        if k >= from {
+            sum += -out[0].force.x;
+            active += m.active_fraction().unwrap_or(1.0);
+        }
+        m.advance(DT).unwrap();
+    }
+    let n = (steps - from) as f64;
+    assert_eq!(
+        m.world().frozen_contacts(),
+        0,
+        "the rod touched frozen grains"
+    );
+    (sum / n, active / n)
+}
+
+#[test]
+fn freezing_the_far_field_leaves_the_drag_on_a_rod_unchanged() {
+    let spec = BedSpec::from_toml(SPEC, "long rod bed").unwrap();
+    let bed = build_bed(&spec, 1, |_| {}).unwrap();
+    let (all, _) = drag(&bed, None);
+    let d = 0.006;
+    let (frozen, fraction) = drag(&bed, Some(ActivityParams::for_grain(d)));
+    let rel = (frozen - all).abs() / all;
+    eprintln!(
+        "{} grains: drag {all:.4} N all moving, {frozen:.4} N with the active region \
+         (active fraction {fraction:.3}); relative difference {rel:.4}",
+        bed.states.len()
+    );
+    assert!(fraction < 0.7, "the far field should freeze ({fraction})");
+    // Tolerance: DEM is chaotic, so the mean drag over this 12 mm window already moves by
+    // ±10 % between runs that differ only in floating-point summation order (measured: 0.376
+    // and 0.400 N for two neighbour-rebuild sequences, nothing frozen). Freezing must not
+    // shift it beyond that spread; a frozen grain in the rod's way would also trip the
+    // frozen-contact check above.
+    assert!(rel < 0.15, "drag changed by {rel}");
+}
+
+fn threaded_run(threads: usize) -> (Vec<u64>, f64) {
+    let mut bed = reference_bed().unwrap();
+    let mut rng = SplitMix64::new(5);
+    // stir one half of the bed so that particles keep moving there while the rest freezes
+    for s in bed.states.iter_mut().filter(|s| s.pos.x < 0.05) {
+        let mut v = || rng.uniform(-0.1, 0.1);
+        s.vel = Vector::new(v(), v(), v());
+    }
+    let mut cfg = bed.spec().dem_config(threads);
+    cfg.dt = Some(1e-5);
+    cfg.activity = Some(quick_activity());
+    let mut w = DemWorld::new(cfg, &bed.states).unwrap();
+    let mut fraction = 0.0f64;
+    for k in 0..600 {
+        // a region moving through the bed along x
+        let x = 0.02 + 1e-4 * k as f64;
+        let region = (
+            Vector::new(x, 0.05, 0.05),
+            Vector::new(x + 0.02, 0.07, 0.07),
+        );
+        step(&mut w, region);
+        fraction = fraction.max(1.0 - w.active_fraction());
+    }
+    let bits = w
+        .states()
+        .iter()
+        .flat_map(|s| {
+            [s.pos, s.vel, s.omega]
+                .into_iter()
+                .flat_map(|v| v.to_array())
+        })
+        .map(f64::to_bits)
+        .collect();
+    (bits, fraction)
+}
+
+#[test]
+fn one_and_two_threads_agree_bitwise_with_an_active_region() {
+    let (a, frozen) = threaded_run(1);
+    let (b, _) = threaded_run(2);
+    assert!(
+        frozen > 0.2,
+        "the run should freeze part of the bed ({frozen})"
+    );
+    assert!(a == b, "states differ between 1 and 2 threads");
+}
