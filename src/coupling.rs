@@ -146,6 +146,8 @@ pub struct Coupler {
     candidates: Vec<ParticleView>,
     /// Thinnest dimension of each link's shapes (filled on the first pass).
     thinnest: Vec<Vec<f64>>,
+    /// AABBs of every link shape in the last pass (the DEM's active region follows them).
+    pub regions: Vec<(Vector, Vector)>,
 }
 
 impl Coupler {
@@ -173,12 +175,14 @@ impl Coupler {
                 .collect();
         }
         let dt = world.dt();
+        self.regions.clear();
         let links_shapes = links.iter().zip(shapes).zip(out.iter_mut());
         for (li, ((link, ls), wrench)) in links_shapes.enumerate() {
             for (si, (local, shape)) in ls.shapes.iter().enumerate() {
                 let thinnest = self.thinnest[li][si];
                 let pose = link.pose * *local;
                 let aabb = shape.compute_aabb(&pose);
+                self.regions.push((aabb.mins, aabb.maxs));
                 self.candidates.clear();
                 let cands = &mut self.candidates;
                 world.for_each_in_aabb(aabb.mins, aabb.maxs, |p| cands.push(p));
