@@ -335,7 +335,7 @@ pub fn dem_medium(scene: &LoadedScene, bed: &Bed, robot: &RobotBody) -> Result<D
     let world = DemWorld::new(cfg.clone(), &bed.states)?;
     let remove = coupling::overlapping_particles(&world, &links, robot.link_shapes());
     drop(world);
-    if let Some(ar) = active_region {
+    if let Some(ar) = active_region.as_ref().filter(|a| a.enabled) {
         let n = bed.states.len() as f64;
         let d_mean = 2.0 * bed.states.iter().map(|p| p.radius).sum::<f64>() / n;
         cfg.activity = Some(ar.resolve(d_mean));

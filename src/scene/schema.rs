@@ -253,9 +253,13 @@ pub enum MediumSection {
 /// Thresholds of the DEM active region; each absent field takes its default
 /// (`ActivityParams::for_grain`: wake distance 5 grain diameters, moving when displaced by
 /// 0.02 diameters, frozen after 20 ms at rest, updated every 100 steps).
-#[derive(Clone, Debug, Default, Serialize, Deserialize)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ActiveRegionSection {
+    /// `false` turns the region off (every grain moves), e.g. `--set
+    /// medium.active_region.enabled=false` on a scene that has one.
+    #[serde(default = "yes")]
+    pub enabled: bool,
     pub wake_distance_m: Option<f64>,
     pub sleep_displacement_m: Option<f64>,
     pub sleep_time_s: Option<f64>,
@@ -275,6 +279,10 @@ impl ActiveRegionSection {
             update_every_steps: self.update_every_steps.unwrap_or(def.update_every_steps),
         }
     }
+}
+
+fn yes() -> bool {
+    true
 }
 
 fn one_by_one() -> Replicate {
