@@ -44,6 +44,14 @@ enum Command {
     /// Benchmarks (throughput; never pass/fail).
     #[command(subcommand)]
     Bench(BenchCmd),
+    /// Fit the RFT law's coefficients to DEM rod drags; write the coefficient file and a plot.
+    CalibrateRft {
+        /// Calibration spec (TOML): bed, rod, drag angles and depths.
+        spec: PathBuf,
+        /// Coefficient file to write (TOML); the plot goes next to it (.svg, .png).
+        #[arg(long)]
+        out: PathBuf,
+    },
     /// Run a parameter sweep (one run per point, a table and a plot), or merge shard tables.
     Sweep(SweepArgs),
 }
@@ -120,6 +128,7 @@ fn dispatch(cmd: Command) -> sandswim::Result<()> {
         }
         Command::Bed(a) => cli_dem::run_bed(&a),
         Command::Sweep(a) => sweep(a),
+        Command::CalibrateRft { spec, out } => calibrate_rft(&spec, &out),
         Command::Bench(BenchCmd::Dem(a)) => cli_dem::run_bench(&a),
         Command::Bench(BenchCmd::Robot { sim_seconds, dt }) => {
             let r = sandswim::bench::bench_robot(sim_seconds, dt)?;
@@ -143,6 +152,36 @@ fn interrupt_flag() -> Arc<AtomicBool> {
         }
     });
     interrupt
+}
+
+fn calibrate_rft(spec: &std::path::Path, out: &std::path::Path) -> sandswim::Result<()> {
+    use sandswim::study::rft_calibrate::{calibrate, LoadedSpec};
+    let l = LoadedSpec::load(spec)?;
+    eprintln!(
+        "sandswim: calibrating RFT from {} ({} drags), coefficients to {}",
+        spec.display(),
+        l.rods().len(),
+        out.display()
+    );
+    let c = calibrate(&l, out)?;
+    let (law, s) = (c.fit.law, c.fit.sigma);
+    println!(
+        "done: {} drags in a {}-particle bed, {:.0} s wall\n  C_S = {:.4e} ± {:.1e} N/m³, \
+         C_F = {:.4e} ± {:.1e} N/m³, γ₀ = {:.3} ± {:.3}\n  residual rms {:.4} N\n  \
+         coefficients: {}",
+        c.measured.len(),
+        c.particles,
+        c.wall_s,
+        law.c_s_n_m3,
+        s.c_s_n_m3,
+        law.c_f_n_m3,
+        s.c_f_n_m3,
+        law.gamma0,
+        s.gamma0,
+        c.fit.residual_rms_n,
+        out.display()
+    );
+    Ok(())
 }
 
 fn sweep(a: SweepArgs) -> sandswim::Result<()> {

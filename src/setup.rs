@@ -10,6 +10,7 @@ use crate::error::{Error, Result};
 use crate::math::{Pose, Rotation, Vector};
 use crate::medium::dem::{build_bed, Bed, BedSpec, DemMedium, DemWorld};
 use crate::medium::floor::Floor;
+use crate::medium::rft::{CoefficientFile, RftMedium};
 use crate::medium::vacuum::Vacuum;
 use crate::medium::Medium;
 use crate::metrics::GaitInfo;
@@ -136,6 +137,14 @@ fn start_pose(model: &RobotModel, scene: &LoadedScene, bed: Option<&Bed>) -> Res
             )));
         }
     }
+    if let MediumSection::Rft {
+        surface_height_m,
+        burial_depth_m,
+        ..
+    } = &scene.scene.medium
+    {
+        p[2] = surface_height_m - burial_depth_m;
+    }
     Ok(StartPose {
         root: Pose::from_parts(
             Vector::new(p[0], p[1], p[2]),
@@ -175,31 +184,55 @@ pub fn load_dem_bed(scene: &LoadedScene) -> Result<Option<Bed>> {
     else {
         return Ok(None);
     };
-    let bed_path = bed.as_ref().map(|b| scene.resolve(b));
+    let resolve = |p: &str| scene.resolve(p);
+    let source = &scene.source;
+    load_bed(
+        bed.as_deref(),
+        bed_spec.as_deref(),
+        &resolve,
+        *bed_replicate,
+        *threads,
+    )
+    .map(Some)
+    .map_err(|e| match e {
+        Error::Input(m) if m == NO_BED => {
+            Error::input(format!("scene {source}: medium: give bed or bed_spec"))
+        }
+        e => e,
+    })
+}
+
+const NO_BED: &str = "give bed or bed_spec";
+
+/// A bed from a file `bed` and/or a spec `bed_spec` (paths through `resolve`), the rules of a
+/// DEM scene's `medium` (see [`load_dem_bed`]), replicated `replicate` times in x, y.
+pub fn load_bed(
+    bed: Option<&str>,
+    bed_spec: Option<&str>,
+    resolve: &dyn Fn(&str) -> PathBuf,
+    replicate: [usize; 2],
+    threads: usize,
+) -> Result<Bed> {
+    let bed_path = bed.map(resolve);
     let loaded = match (bed_spec, &bed_path) {
         (None, Some(path)) => read_bed_file(path)?,
         (Some(spec_ref), _) if spec_ref.starts_with("builtin:") => {
             // Built-in beds are small: built on every run, never cached (no place to keep it).
             let spec = BedSpec::from_toml(builtin::bed_spec(&spec_ref[8..])?, spec_ref)?;
-            pour(&spec, spec_ref, *threads)?
+            pour(&spec, spec_ref, threads)?
         }
         (Some(spec_path), _) => {
-            let spec_path = scene.resolve(spec_path);
+            let spec_path = resolve(spec_path);
             let spec = BedSpec::load(&spec_path)?;
-            build_or_reuse(&spec, &spec_path, bed_path.as_deref(), *threads)?
+            build_or_reuse(&spec, &spec_path, bed_path.as_deref(), threads)?
         }
-        (None, None) => {
-            return Err(Error::input(format!(
-                "scene {}: medium: give bed or bed_spec",
-                scene.source
-            )))
-        }
+        (None, None) => return Err(Error::input(NO_BED)),
     };
-    let [rx, ry] = *bed_replicate;
+    let [rx, ry] = replicate;
     if (rx, ry) == (1, 1) {
-        Ok(Some(loaded))
+        Ok(loaded)
     } else {
-        loaded.replicate(rx, ry).map(Some)
+        loaded.replicate(rx, ry)
     }
 }
 
@@ -296,6 +329,20 @@ pub fn dem_medium(scene: &LoadedScene, bed: &Bed, robot: &RobotBody) -> Result<D
 fn medium(scene: &LoadedScene, bed: Option<&Bed>, robot: &RobotBody) -> Result<Box<dyn Medium>> {
     Ok(match &scene.scene.medium {
         MediumSection::Vacuum {} => Box::new(Vacuum),
+        MediumSection::Rft {
+            coefficients,
+            surface_height_m,
+            element_size_m,
+            ..
+        } => {
+            let file = CoefficientFile::load(&scene.resolve(coefficients))
+                .map_err(|e| prefix_input(e, &scene.source))?;
+            Box::new(RftMedium::new(
+                file.law,
+                *surface_height_m,
+                *element_size_m,
+            )?)
+        }
         MediumSection::Dem { .. } => {
             let bed = bed.ok_or_else(|| Error::input("DEM scene without a bed"))?;
             Box::new(dem_medium(scene, bed, robot)?)

@@ -9,15 +9,10 @@ use std::fmt::Write as _;
 /// Segments around curved shapes (cylinders, capsules, spheres).
 const SUBDIVISIONS: u32 = 16;
 
-/// Appends the triangles of `shape` at world pose `pose`; `link` tags them.
-fn tessellate(
-    shape: &dyn Shape,
-    pose: &Pose,
-    link: usize,
-    pts: &mut Vec<Vector>,
-    tris: &mut Vec<([u32; 3], usize)>,
-) {
-    let (v, idx): (Vec<Vector>, Vec<[u32; 3]>) = if let Some(s) = shape.as_cuboid() {
+/// Vertices and triangles of one (non-compound) shape in its own frame; `None` for a compound
+/// or a shape kind the URDF loader never makes. Also used by the RFT surface elements.
+pub(crate) fn shape_trimesh(shape: &dyn Shape) -> Option<(Vec<Vector>, Vec<[u32; 3]>)> {
+    Some(if let Some(s) = shape.as_cuboid() {
         s.to_trimesh()
     } else if let Some(s) = shape.as_ball() {
         s.to_trimesh(SUBDIVISIONS, SUBDIVISIONS / 2)
@@ -31,12 +26,26 @@ fn tessellate(
             v.into_iter().map(|p| Vector::new(p.x, p.y, p.z)).collect(),
             i,
         )
-    } else if let Some(c) = shape.as_compound() {
+    } else {
+        return None;
+    })
+}
+
+/// Appends the triangles of `shape` at world pose `pose`; `link` tags them.
+fn tessellate(
+    shape: &dyn Shape,
+    pose: &Pose,
+    link: usize,
+    pts: &mut Vec<Vector>,
+    tris: &mut Vec<([u32; 3], usize)>,
+) {
+    if let Some(c) = shape.as_compound() {
         for (part_pose, part) in c.shapes() {
             tessellate(part.as_ref(), &(*pose * *part_pose), link, pts, tris);
         }
         return;
-    } else {
+    }
+    let Some((v, idx)) = shape_trimesh(shape) else {
         return;
     };
     let base = pts.len() as u32;

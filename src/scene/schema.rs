@@ -242,6 +242,26 @@ pub enum MediumSection {
         #[serde(default = "default_burial")]
         burial_depth_m: f64,
     },
+    /// Resistive force theory (`medium::rft`): per-area drag laws on the links' surface
+    /// elements, ∝ depth below a horizontal free surface.
+    Rft {
+        /// Coefficient file (TOML, `medium::rft::coefficients`), relative to the scene.
+        coefficients: String,
+        /// Height of the free surface (m).
+        #[serde(default)]
+        surface_height_m: f64,
+        /// Depth of the robot's root frame (its mid-plane) below the surface (m); the root's
+        /// x, y come from `robot.position_m`, its z is ignored.
+        #[serde(default = "default_burial")]
+        burial_depth_m: f64,
+        /// Largest edge of a surface element (m).
+        #[serde(default = "default_element_size")]
+        element_size_m: f64,
+    },
+}
+
+fn default_element_size() -> f64 {
+    crate::medium::rft::DEFAULT_ELEMENT_SIZE
 }
 
 fn one_by_one() -> [usize; 2] {
@@ -274,6 +294,7 @@ impl MediumSection {
             MediumSection::Vacuum {} => "vacuum",
             MediumSection::Floor { .. } => "floor",
             MediumSection::Dem { .. } => "dem",
+            MediumSection::Rft { .. } => "rft",
         }
     }
 

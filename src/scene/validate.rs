@@ -142,6 +142,23 @@ pub fn validate(scene: &Scene, source: &str) -> Result<()> {
     }
     match &scene.medium {
         MediumSection::Vacuum {} => {}
+        MediumSection::Rft {
+            coefficients,
+            surface_height_m,
+            burial_depth_m,
+            element_size_m,
+        } => {
+            if coefficients.is_empty() {
+                return Err(c.fail(
+                    "medium.coefficients",
+                    "\"\"",
+                    "give an RFT coefficient file, e.g. \"rft-plastic6mm.toml\"",
+                ));
+            }
+            c.finite("medium.surface_height_m", &[*surface_height_m])?;
+            c.finite("medium.burial_depth_m", &[*burial_depth_m])?;
+            c.positive("medium.element_size_m", *element_size_m)?;
+        }
         MediumSection::Floor {
             height_m,
             mu,

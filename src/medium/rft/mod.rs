@@ -1,0 +1,16 @@
+//! Resistive force theory (RFT): the granular medium as a continuum of per-area drag laws
+//! (physics.md §6). A link's collision shapes become flat surface elements (`elements`); each
+//! element below the free surface gets the traction of the sand-swimming law (`law`), ∝ depth,
+//! speed-independent in the slow regime; the medium sums them per link (`medium`). The law's
+//! coefficients come from a TOML file (`coefficients`) that `sandswim calibrate-rft` fits to
+//! DEM rod drags.
+
+pub mod coefficients;
+pub mod elements;
+pub mod law;
+pub mod medium;
+
+pub use coefficients::CoefficientFile;
+pub use elements::{link_elements, SurfaceElement};
+pub use law::{RftLaw, DEFAULT_REGULARISATION_SPEED};
+pub use medium::{RftMedium, DEFAULT_ELEMENT_SIZE};
