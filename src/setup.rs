@@ -333,14 +333,16 @@ fn medium(scene: &LoadedScene, bed: Option<&Bed>, robot: &RobotBody) -> Result<B
             coefficients,
             surface_height_m,
             element_size_m,
+            shield_gap_m,
             ..
         } => {
             let file = CoefficientFile::load(&scene.resolve(coefficients))
                 .map_err(|e| prefix_input(e, &scene.source))?;
-            Box::new(RftMedium::new(
+            Box::new(RftMedium::with_shield_gap(
                 file.law,
                 *surface_height_m,
                 *element_size_m,
+                *shield_gap_m,
             )?)
         }
         MediumSection::Dem { .. } => {

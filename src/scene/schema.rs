@@ -257,7 +257,15 @@ pub enum MediumSection {
         /// Largest edge of a surface element (m).
         #[serde(default = "default_element_size")]
         element_size_m: f64,
+        /// Narrowest gap between links that grains enter (m, a grain diameter): link faces
+        /// closer than this to another link (segment ends at a joint) feel no force.
+        #[serde(default = "default_shield_gap")]
+        shield_gap_m: f64,
     },
+}
+
+fn default_shield_gap() -> f64 {
+    crate::medium::rft::DEFAULT_SHIELD_GAP
 }
 
 fn default_element_size() -> f64 {

@@ -147,6 +147,7 @@ pub fn validate(scene: &Scene, source: &str) -> Result<()> {
             surface_height_m,
             burial_depth_m,
             element_size_m,
+            shield_gap_m,
         } => {
             if coefficients.is_empty() {
                 return Err(c.fail(
@@ -158,6 +159,7 @@ pub fn validate(scene: &Scene, source: &str) -> Result<()> {
             c.finite("medium.surface_height_m", &[*surface_height_m])?;
             c.finite("medium.burial_depth_m", &[*burial_depth_m])?;
             c.positive("medium.element_size_m", *element_size_m)?;
+            c.non_negative("medium.shield_gap_m", *shield_gap_m)?;
         }
         MediumSection::Floor {
             height_m,

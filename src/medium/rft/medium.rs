@@ -3,17 +3,38 @@
 //! element's centroid, torque about the link's centre of mass). Stateless: the medium has no
 //! matter of its own (its momentum is zero), so the robot's momentum changes by exactly the
 //! sum of the element forces (`Wrench::add_force_at`).
+//!
+//! **Shielding.** Where links touch (the end faces of adjacent segments of a chain) no grain
+//! fits between them, so those faces must feel nothing; treating them as exposed gives every
+//! segment two extra head-on faces and an axial drag the real chain does not have. An element
+//! is shielded when a probe sphere of radius r = `shield_gap_m`/2 (a grain's radius) touching
+//! it from outside, centred at centroid + r·n, comes within r/2 of another link's shape; it is
+//! re-evaluated every step, so a joint bending open exposes its faces again.
 
 use super::elements::{link_elements, SurfaceElement};
 use super::law::RftLaw;
 use crate::error::{Error, Result};
+use crate::math::Pose;
 use crate::medium::{LinkShapes, LinkState, Medium, Wrench};
+use parry3d_f64::bounding_volume::{Aabb, BoundingVolume};
+use parry3d_f64::shape::Shape;
 
 /// Default largest element edge (m): 2.5 elements along the paper robot's 5 cm segment. The
 /// stress is linear in depth, so the centroid rule is exact on any buried translating flat
 /// element; smaller elements only resolve the velocity's variation along a rotating link and
-/// the free surface crossing a link (the paper scene's η changes by < 1 % from 0.02 to 0.01 m).
+/// the free surface crossing a link (the paper scene's η changes by 2.5 % from 0.02 to 0.01 m).
 pub const DEFAULT_ELEMENT_SIZE: f64 = 0.02;
+
+/// Default shielding gap (m): one diameter of the paper's 6 mm grains.
+pub const DEFAULT_SHIELD_GAP: f64 = 0.006;
+
+/// A link shape placed in the world, for the shielding test.
+struct WorldShape<'a> {
+    link: usize,
+    pose: Pose,
+    shape: &'a dyn Shape,
+    aabb: Aabb,
+}
 
 /// Resistive force theory medium with a horizontal free surface.
 pub struct RftMedium {
@@ -22,12 +43,29 @@ pub struct RftMedium {
     pub surface_height_m: f64,
     /// Largest element edge (m).
     pub element_size_m: f64,
+    /// Narrowest gap between two links that grains can enter (m): a grain diameter.
+    pub shield_gap_m: f64,
     /// Surface elements per link (body frame), built from the shapes on the first call.
     elements: Vec<Vec<SurfaceElement>>,
 }
 
 impl RftMedium {
+    /// A medium with the default shielding gap ([`DEFAULT_SHIELD_GAP`]).
     pub fn new(law: RftLaw, surface_height_m: f64, element_size_m: f64) -> Result<RftMedium> {
+        Self::with_shield_gap(law, surface_height_m, element_size_m, DEFAULT_SHIELD_GAP)
+    }
+
+    pub fn with_shield_gap(
+        law: RftLaw,
+        surface_height_m: f64,
+        element_size_m: f64,
+        shield_gap_m: f64,
+    ) -> Result<RftMedium> {
+        if !(shield_gap_m.is_finite() && shield_gap_m >= 0.0) {
+            return Err(Error::input(format!(
+                "rft medium: shield_gap_m = {shield_gap_m}: must be a finite number ≥ 0"
+            )));
+        }
         if !(element_size_m.is_finite() && element_size_m > 0.0) {
             return Err(Error::input(format!(
                 "rft medium: element_size_m = {element_size_m}: must be a finite number > 0"
@@ -37,6 +75,7 @@ impl RftMedium {
             law,
             surface_height_m,
             element_size_m,
+            shield_gap_m,
             elements: Vec::new(),
         })
     }
@@ -46,8 +85,15 @@ impl RftMedium {
         self.elements.iter().map(Vec::len).sum()
     }
 
-    /// The wrench on one link from its elements.
-    fn link_wrench(&self, link: &LinkState, elements: &[SurfaceElement]) -> Wrench {
+    /// The wrench on a link from its elements; `others` are the other links' shapes near it
+    /// in the world (pose, shape, AABB loosened by the probe's reach).
+    fn link_wrench(
+        &self,
+        link: &LinkState,
+        elements: &[SurfaceElement],
+        others: &[&WorldShape],
+    ) -> Wrench {
+        let r = 0.5 * self.shield_gap_m;
         let mut w = Wrench::ZERO;
         for e in elements {
             let p = link.pose.transform_point(e.centroid);
@@ -56,6 +102,16 @@ impl RftMedium {
                 continue;
             }
             let n = link.pose.rotation * e.normal;
+            if r > 0.0 {
+                let probe = p + r * n;
+                let shielded = others.iter().any(|o| {
+                    o.aabb.contains_local_point(probe)
+                        && o.shape.distance_to_point(&o.pose, probe, true) < 0.5 * r
+                });
+                if shielded {
+                    continue;
+                }
+            }
             let f = e.area * self.law.traction(n, link.point_velocity(p), depth);
             w.add_force_at(f, p, link.com);
         }
@@ -81,8 +137,35 @@ impl Medium for RftMedium {
                 .map(|s| link_elements(s, self.element_size_m))
                 .collect();
         }
-        for ((link, elements), wrench) in links.iter().zip(&self.elements).zip(out.iter_mut()) {
-            let w = self.link_wrench(link, elements);
+        let reach = 0.5 * self.shield_gap_m;
+        let mut others = Vec::new();
+        for (i, (link, ls)) in links.iter().zip(shapes).enumerate() {
+            for (local, shape) in &ls.shapes {
+                let pose = link.pose * *local;
+                others.push(WorldShape {
+                    link: i,
+                    pose,
+                    shape: shape.as_ref(),
+                    aabb: shape.compute_aabb(&pose).loosened(reach),
+                });
+            }
+        }
+        let mut near = Vec::new();
+        for (i, ((link, elements), wrench)) in links
+            .iter()
+            .zip(&self.elements)
+            .zip(out.iter_mut())
+            .enumerate()
+        {
+            // Only the other links' shapes whose boxes overlap this link's can shield it.
+            near.clear();
+            near.extend(others.iter().filter(|o| {
+                o.link != i
+                    && others
+                        .iter()
+                        .any(|m| m.link == i && m.aabb.intersects(&o.aabb))
+            }));
+            let w = self.link_wrench(link, elements, &near);
             wrench.force += w.force;
             wrench.torque += w.torque;
         }

@@ -13,4 +13,4 @@ pub mod medium;
 pub use coefficients::CoefficientFile;
 pub use elements::{link_elements, SurfaceElement};
 pub use law::{RftLaw, DEFAULT_REGULARISATION_SPEED};
-pub use medium::{RftMedium, DEFAULT_ELEMENT_SIZE};
+pub use medium::{RftMedium, DEFAULT_ELEMENT_SIZE, DEFAULT_SHIELD_GAP};

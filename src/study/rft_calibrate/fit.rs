@@ -237,9 +237,9 @@ mod tests {
     fn invert3_inverts() {
         let a = [[4.0, 1.0, 0.5], [1.0, 3.0, 0.2], [0.5, 0.2, 2.0]];
         let i = invert3(a).unwrap();
-        for r in 0..3 {
+        for (r, row) in a.iter().enumerate() {
             for c in 0..3 {
-                let p: f64 = (0..3).map(|k| a[r][k] * i[k][c]).sum();
+                let p: f64 = row.iter().zip(&i).map(|(x, ik)| x * ik[c]).sum();
                 assert!((p - if r == c { 1.0 } else { 0.0 }).abs() < 1e-12);
             }
         }
