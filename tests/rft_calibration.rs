@@ -67,3 +67,52 @@ fn rft_reproduces_dem_rod_forces_at_a_held_out_angle_and_depth() {
         "F⊥ off by {d_perp:.4} N"
     );
 }
+
+/// Bad calibration specs are refused naming the file, the field and the valid range; a rod
+/// too close to the floor is refused before any drag, naming the margin.
+#[test]
+fn calibration_spec_errors_name_the_field() {
+    let dir = tempfile::tempdir().unwrap();
+    let base = std::fs::read_to_string("configs/calibrate-rft.toml")
+        .unwrap()
+        .replace(
+            "../tests/fixtures",
+            &format!("{}/tests/fixtures", env!("CARGO_MANIFEST_DIR")),
+        );
+    let err = |from: &str, to: &str| {
+        let p = dir.path().join("spec.toml");
+        std::fs::write(&p, base.replace(from, to)).unwrap();
+        match LoadedSpec::load(&p) {
+            Ok(_) => panic!("accepted {to}"),
+            Err(e) => e.to_string(),
+        }
+    };
+    assert!(err("90.0]", "120.0]").contains("drag.angles_deg = 120"));
+    assert!(err("transient_m = 0.01", "transient_m = 0.05").contains("drag.transient_m = 0.05"));
+    assert!(err("blocks = 8", "blocks = 1").contains("drag.blocks = 1"));
+    assert!(err("size_m = [0.05", "size_m = [-0.05").contains("rod.size_m[0]"));
+    assert!(err("speed_m_s", "sped_m_s").contains("sped_m_s"));
+    let p = dir.path().join("ok.toml");
+    std::fs::write(&p, &base).unwrap();
+    let spec = LoadedSpec::load(&p).unwrap();
+    let bed = spec.load_bed().unwrap();
+    let deep = RodDrag {
+        depth_m: 0.1,
+        ..spec.rods()[0]
+    };
+    let e = check_clearance(&bed, &deep, 0.03, "spec")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("above the floor") && e.contains("grain diameters"),
+        "{e}"
+    );
+    let long = RodDrag {
+        angle_deg: 0.0,
+        ..spec.rods()[0]
+    };
+    let e = check_clearance(&bed, &long, 0.06, "spec")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("travel"), "{e}");
+}

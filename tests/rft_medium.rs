@@ -221,3 +221,54 @@ fn rft_scene_fields_and_coefficient_file_are_validated_by_name() {
     let z = s.sim.links()[0].pose.translation.z;
     assert!((z + 0.05).abs() < 0.02, "root link at z = {z}");
 }
+
+/// Shielding: two half-length boxes flush end to end are, to the grains, one box — their
+/// touching end faces feel nothing — so in translation along or across the axis they get
+/// exactly the single box's force (the centroid rule is exact for each face; round-off only).
+/// Without shielding the hidden faces would count: an axial drag larger by two head-on faces.
+#[test]
+fn touching_faces_are_shielded_so_two_flush_halves_drag_like_one_box() {
+    let half = [0.0125, 0.0125, 0.02];
+    let one = |c: Vector, h: [f64; 3]| LinkShapes {
+        name: "b".into(),
+        shapes: vec![(
+            Pose::translation(c.x, c.y, c.z),
+            SharedShape::cuboid(h[0], h[1], h[2]),
+        )],
+    };
+    for v in [
+        Vector::X * 0.1,
+        Vector::Y * 0.1,
+        Vector::new(0.06, -0.08, 0.0),
+    ] {
+        let at = |x: f64| {
+            state(
+                Vector::new(x, 0.0, -0.05),
+                v,
+                Vector::ZERO,
+                Rotation::IDENTITY,
+            )
+        };
+        let pair_force = |gap: f64| {
+            let mut m = RftMedium::with_shield_gap(LAW, 0.0, 0.01, gap).unwrap();
+            let mut out = [Wrench::ZERO; 2];
+            let shapes = [one(Vector::ZERO, half), one(Vector::ZERO, half)];
+            m.link_wrenches(0.0, &[at(-0.0125), at(0.0125)], &shapes, &mut out)
+                .unwrap();
+            out[0].force + out[1].force
+        };
+        let whole = wrench([0.025, 0.0125, 0.02], at(0.0), 0.01).force;
+        let shielded = pair_force(0.006);
+        assert!(
+            (shielded - whole).length() < 1e-9 * whole.length(),
+            "v {v:?}: {shielded:?} vs {whole:?}"
+        );
+        if v.x != 0.0 {
+            let exposed = pair_force(0.0);
+            assert!(
+                exposed.x < whole.x * 1.05,
+                "v {v:?}: no shielding {exposed:?} vs {whole:?}"
+            );
+        }
+    }
+}
