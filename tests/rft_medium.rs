@@ -272,3 +272,23 @@ fn touching_faces_are_shielded_so_two_flush_halves_drag_like_one_box() {
         }
     }
 }
+
+/// The committed coefficients (fitted with C_S < 0, see the README) still describe a passive
+/// medium: over all directions of motion relative to an element, the traction never does
+/// positive work (F·v ≤ 0), i.e. σ∥ ≥ 0 and σ⊥ ≥ 0 for ψ in 0 … 90°.
+#[test]
+fn committed_coefficients_are_dissipative() {
+    let f = sandswim::medium::rft::CoefficientFile::load(std::path::Path::new(
+        "configs/rft-plastic6mm.toml",
+    ))
+    .unwrap();
+    for k in 0..=900 {
+        let s = (k as f64 * 0.1).to_radians().sin();
+        let (par, perp) = f.law.stresses(s);
+        assert!(
+            par >= 0.0 && perp >= 0.0,
+            "ψ = {}°: σ∥ {par}, σ⊥ {perp}",
+            k as f64 * 0.1
+        );
+    }
+}
