@@ -41,7 +41,10 @@ fn auto_replication_is_the_smallest_bed_without_a_warning() {
         .unwrap()
         .0;
     let size = bed.spec().container.size;
-    assert!((size[0] - 0.84).abs() < 0.01 && (size[1] - 0.24).abs() < 0.01, "{size:?}");
+    assert!(
+        (size[0] - 0.84).abs() < 0.01 && (size[1] - 0.24).abs() < 0.01,
+        "{size:?}"
+    );
     let w = warnings(&["medium.threads=1", "medium.bed_replicate=[6, 2]"]);
     assert_eq!(w.len(), 1, "one fewer copy along x must be flagged: {w:?}");
 }

@@ -74,7 +74,7 @@ pub fn midline(m: &MidlineRecorder, out_dir: &Path) {
 /// Runs a drawing closure, turning an error or a panic into a warning.
 /// The drawing goes to `f`'s argument, a temporary `.NAME` beside `path` (same extension, which
 /// picks the PNG encoder), renamed over `path` when complete: a plot is whole or absent.
-fn guarded(path: &Path, f: impl FnOnce(&Path) -> Result<(), String>) {
+pub(crate) fn guarded(path: &Path, f: impl FnOnce(&Path) -> Result<(), String>) {
     let name = path
         .file_name()
         .map(|n| n.to_string_lossy())
@@ -90,12 +90,12 @@ fn guarded(path: &Path, f: impl FnOnce(&Path) -> Result<(), String>) {
 }
 
 /// A text style plotters skips drawing (alpha 0), for the font-less PNGs.
-fn invisible() -> TextStyle<'static> {
+pub(crate) fn invisible() -> TextStyle<'static> {
     ("sans-serif", 12).into_font().color(&TRANSPARENT)
 }
 
 /// Approximate viridis colour map, `t` in [0, 1].
-fn viridis(t: f64) -> RGBColor {
+pub(crate) fn viridis(t: f64) -> RGBColor {
     const STOPS: [(f64, f64, f64); 5] = [
         (68.0, 1.0, 84.0),
         (59.0, 82.0, 139.0),
@@ -117,7 +117,7 @@ fn viridis(t: f64) -> RGBColor {
 }
 
 /// A padded range covering `vals` (a unit range when there are none).
-fn padded(vals: impl Iterator<Item = f64>) -> Range<f64> {
+pub(crate) fn padded(vals: impl Iterator<Item = f64>) -> Range<f64> {
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
     for v in vals.filter(|v| v.is_finite()) {
         lo = lo.min(v);

@@ -248,6 +248,34 @@ pub enum MediumSection {
         #[serde(default)]
         active_region: Option<ActiveRegionSection>,
     },
+    /// Resistive force theory (`medium::rft`): per-area drag laws on the links' surface
+    /// elements, ∝ depth below a horizontal free surface.
+    Rft {
+        /// Coefficient file (TOML, `medium::rft::coefficients`), relative to the scene.
+        coefficients: String,
+        /// Height of the free surface (m).
+        #[serde(default)]
+        surface_height_m: f64,
+        /// Depth of the robot's root frame (its mid-plane) below the surface (m); the root's
+        /// x, y come from `robot.position_m`, its z is ignored.
+        #[serde(default = "default_burial")]
+        burial_depth_m: f64,
+        /// Largest edge of a surface element (m).
+        #[serde(default = "default_element_size")]
+        element_size_m: f64,
+        /// Narrowest gap between links that grains enter (m, a grain diameter): link faces
+        /// closer than this to another link (segment ends at a joint) feel no force.
+        #[serde(default = "default_shield_gap")]
+        shield_gap_m: f64,
+    },
+}
+
+fn default_shield_gap() -> f64 {
+    crate::medium::rft::DEFAULT_SHIELD_GAP
+}
+
+fn default_element_size() -> f64 {
+    crate::medium::rft::DEFAULT_ELEMENT_SIZE
 }
 
 /// Thresholds of the DEM active region; each absent field takes its default
@@ -279,10 +307,6 @@ impl ActiveRegionSection {
             update_every_steps: self.update_every_steps.unwrap_or(def.update_every_steps),
         }
     }
-}
-
-fn yes() -> bool {
-    true
 }
 
 fn one_by_one() -> Replicate {
@@ -323,6 +347,7 @@ impl MediumSection {
             MediumSection::Vacuum {} => "vacuum",
             MediumSection::Floor { .. } => "floor",
             MediumSection::Dem { .. } => "dem",
+            MediumSection::Rft { .. } => "rft",
         }
     }
 
