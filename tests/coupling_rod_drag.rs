@@ -17,11 +17,9 @@
 //! 0.168 N at 2 cm; the estimate ρ_bulk·g·z·area = 620·9.81·0.035·3.6e-4 = 0.077 N times a
 //! passive-pressure factor of 2–3 is 0.15–0.23 N.
 
-use parry3d_f64::shape::SharedShape;
-use sandswim::coupling::overlapping_particles;
-use sandswim::math::{Pose, Vector};
-use sandswim::medium::dem::{build_bed, Bed, BedSpec, DemMedium, DemWorld};
-use sandswim::medium::{LinkShapes, LinkState, Medium, Wrench};
+mod common;
+
+use sandswim::medium::dem::{build_bed, Bed, BedSpec};
 
 const SPEC: &str = r#"
 seed = 3
@@ -38,43 +36,17 @@ distribution = { kind = "uniform", half_width = 0.05 }
 const DT: f64 = 1e-5;
 
 fn drag(bed: &Bed, depth: f64, speed: f64) -> f64 {
-    let mut cfg = bed.spec().dem_config(1);
-    cfg.dt = Some(DT);
-    let shapes = vec![LinkShapes {
-        name: "rod".into(),
-        shapes: vec![(Pose::IDENTITY, SharedShape::cuboid(0.006, 0.015, 0.006))],
-    }];
-    let start = Vector::new(0.02, 0.025, bed.meta.surface_height - depth);
-    let link = |t: f64| {
-        let c = start + Vector::X * (speed * t);
-        LinkState {
-            pose: Pose::translation(c.x, c.y, c.z),
-            com: c,
-            linvel: Vector::X * speed,
-            angvel: Vector::ZERO,
-        }
-    };
-    let w = DemWorld::new(cfg.clone(), &bed.states).unwrap();
-    let remove = overlapping_particles(&w, &[link(0.0)], &shapes);
-    let keep: Vec<_> = (0..bed.states.len())
-        .filter(|i| remove.binary_search(&(*i as u32)).is_err())
-        .map(|i| bed.states[i])
-        .collect();
-    let mut m = DemMedium::new(DemWorld::new(cfg, &keep).unwrap(), DT).unwrap();
-    let (travel, window) = (0.008, 0.004);
-    let steps = (travel / speed / DT).round() as usize;
-    let from = ((travel - window) / speed / DT).round() as usize;
-    let mut sum = 0.0;
-    for k in 0..steps {
-        let mut out = [Wrench::ZERO];
-        m.link_wrenches(k as f64 * DT, &[link(k as f64 * DT)], &shapes, &mut out)
-            .unwrap();
-        if k >= from {
-            sum += -out[0].force.x;
-        }
-        m.advance(DT).unwrap();
+    common::RodDrag {
+        x0: 0.02,
+        depth,
+        speed,
+        travel: 0.008,
+        window: 0.004,
+        dt: DT,
+        activity: None,
     }
-    sum / (steps - from) as f64
+    .run(bed)
+    .0
 }
 
 #[test]

@@ -6,14 +6,13 @@
 //! with every particle moving, within the run-to-run spread of a chaotic granular flow; (3) determinism — 1 and 2
 //! threads give bitwise identical states with freezing and waking going on.
 
-use parry3d_f64::shape::SharedShape;
-use sandswim::coupling::overlapping_particles;
-use sandswim::math::{Pose, Vector};
+mod common;
+
+use sandswim::math::Vector;
 use sandswim::medium::dem::activity::box_distance2;
 use sandswim::medium::dem::bench::reference_bed;
 use sandswim::medium::dem::particles::SplitMix64;
-use sandswim::medium::dem::{build_bed, ActivityParams, Bed, BedSpec, DemMedium, DemWorld};
-use sandswim::medium::{LinkShapes, LinkState, Medium, Wrench};
+use sandswim::medium::dem::{build_bed, ActivityParams, Bed, BedSpec, DemWorld};
 
 fn quick_activity() -> ActivityParams {
     ActivityParams {
@@ -88,57 +87,19 @@ distribution = { kind = "uniform", half_width = 0.05 }
 
 const DT: f64 = 1e-5;
 
-/// Mean drag on a 12 × 30 × 12 mm box moved at 0.1 m/s through 20 mm at 3.5 cm depth
-/// (as tests/coupling_rod_drag.rs), averaged over the last 12 mm; and the mean active
-/// fraction.
+/// Mean drag on the 12 × 30 × 12 mm box of tests/coupling_rod_drag.rs moved at 0.1 m/s
+/// through 20 mm at 3.5 cm depth, averaged over the last 12 mm; and the mean active fraction.
 fn drag(bed: &Bed, activity: Option<ActivityParams>) -> (f64, f64) {
-    let mut cfg = bed.spec().dem_config(1);
-    cfg.dt = Some(DT);
-    cfg.activity = activity;
-    let shapes = vec![LinkShapes {
-        name: "rod".into(),
-        shapes: vec![(Pose::IDENTITY, SharedShape::cuboid(0.006, 0.015, 0.006))],
-    }];
-    let speed = 0.1;
-    let start = Vector::new(0.05, 0.025, bed.meta.surface_height - 0.035);
-    let link = |t: f64| {
-        let c = start + Vector::X * (speed * t);
-        LinkState {
-            pose: Pose::translation(c.x, c.y, c.z),
-            com: c,
-            linvel: Vector::X * speed,
-            angvel: Vector::ZERO,
-        }
-    };
-    let w = DemWorld::new(cfg.clone(), &bed.states).unwrap();
-    let remove = overlapping_particles(&w, &[link(0.0)], &shapes);
-    let keep: Vec<_> = (0..bed.states.len())
-        .filter(|i| remove.binary_search(&(*i as u32)).is_err())
-        .map(|i| bed.states[i])
-        .collect();
-    let mut m = DemMedium::new(DemWorld::new(cfg, &keep).unwrap(), DT).unwrap();
-    let (travel, window) = (0.02, 0.012);
-    let steps = (travel / speed / DT).round() as usize;
-    let from = ((travel - window) / speed / DT).round() as usize;
-    let mut sum = 0.0;
-    let mut active = 0.0;
-    for k in 0..steps {
-        let mut out = [Wrench::ZERO];
-        m.link_wrenches(k as f64 * DT, &[link(k as f64 * DT)], &shapes, &mut out)
-            .unwrap();
-        if k >= from {
-            sum += -out[0].force.x;
-            active += m.active_fraction().unwrap_or(1.0);
-        }
-        m.advance(DT).unwrap();
+    common::RodDrag {
+        x0: 0.05,
+        depth: 0.035,
+        speed: 0.1,
+        travel: 0.02,
+        window: 0.012,
+        dt: DT,
+        activity,
     }
-    let n = (steps - from) as f64;
-    assert_eq!(
-        m.world().frozen_contacts(),
-        0,
-        "the rod touched frozen grains"
-    );
-    (sum / n, active / n)
+    .run(bed)
 }
 
 #[test]

@@ -1,7 +1,9 @@
-//! The force loop gathers per particle over full neighbour lists in a fixed order, so the
-//! result must not depend on the thread count: bitwise identical states after 1000 steps of a
+//! The force loop adds every pair's force to both partners in an order fixed by the particles
+//! alone (strips, src/medium/dem/grid.rs), so the result must not depend on the thread count: bitwise identical states after 1000 steps of a
 //! stirred bed (the LAMMPS reference bed, 10 108 spheres, periodic x/y, with random velocities
 //! of ±0.1 m/s so particles cross periodic boundaries and lists are rebuilt).
+
+mod common;
 
 use sandswim::math::Vector;
 use sandswim::medium::dem::bench::reference_bed;
@@ -16,17 +18,7 @@ fn run(threads: usize) -> (Vec<u64>, u64) {
     }
     let mut w = bed.world(threads, Some(1e-5)).unwrap();
     w.run(1000).unwrap();
-    let bits = w
-        .states()
-        .iter()
-        .flat_map(|s| {
-            [s.pos, s.vel, s.omega]
-                .into_iter()
-                .flat_map(|v| v.to_array())
-        })
-        .map(f64::to_bits)
-        .collect();
-    (bits, w.rebuild_count())
+    (common::state_bits(&w), w.rebuild_count())
 }
 
 #[test]

@@ -498,14 +498,7 @@ mod tests {
         }
         let w = crate::medium::dem::DemWorld::new(bed.spec().dem_config(1), &states).unwrap();
         let cfg = w.config();
-        let ctx = ForceCtx {
-            container: &cfg.container,
-            shifts: shift_table(&cfg.container),
-            pp: cfg.contact.particle_particle(),
-            pw: cfg.contact.particle_wall(),
-            damping: 0.0,
-            inv_r_min: 1.0 / 0.003,
-        };
+        let ctx = crate::medium::dem::ctx_of(cfg, 0.003);
         let nl = w.neighbour_list();
         assert!(nl.strip_count() > 4, "{} strips", nl.strip_count());
         assert!(!nl.far_e.is_empty(), "periodic bed has wrapping pairs");
@@ -534,14 +527,7 @@ mod tests {
         let w = crate::medium::dem::DemWorld::new(bed.spec().dem_config(1), &bed.states).unwrap();
         let mut p = w.particles().clone();
         let cfg = w.config();
-        let ctx = ForceCtx {
-            container: &cfg.container,
-            shifts: shift_table(&cfg.container),
-            pp: cfg.contact.particle_particle(),
-            pw: cfg.contact.particle_wall(),
-            damping: 0.0,
-            inv_r_min: 1.0 / 0.003,
-        };
+        let ctx = crate::medium::dem::ctx_of(cfg, 0.003);
         compute(&mut p, w.neighbour_list(), &ctx, None);
         let total: Vector = p.force.iter().copied().sum();
         let floor = wall_reactions(&p, &ctx)[0];
