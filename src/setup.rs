@@ -609,6 +609,10 @@ pub fn dem_cost_warning(
         spec.contact.k,
         crate::medium::dem::WatchdogParams::default().v_char,
     );
+    let active_region = matches!(
+        &scene.scene.medium,
+        MediumSection::Dem { active_region: Some(a), .. } if a.enabled
+    );
     cost_warning(
         &est,
         particles,
@@ -616,6 +620,7 @@ pub fn dem_cost_warning(
         t.dt_s,
         info.default_dt,
         threads,
+        active_region,
     )
 }
 

@@ -225,15 +225,26 @@ fn a_run_estimated_above_an_hour_is_warned_about_before_it_starts() {
     let est = CostEstimate::new(141_512, 400_000, 2);
     assert_eq!(est.particle_steps, 5.66048e10);
     assert!((est.wall_s - 5660.48).abs() < 1e-6);
-    let w = cost_warning(&est, 141_512, 4.0, 1e-5, 1.2e-5, 2).expect("a warning");
+    let w = cost_warning(&est, 141_512, 4.0, 1e-5, 1.2e-5, 2, false).expect("a warning");
     assert!(w.contains("≈ 1.6 h"), "{w}");
     assert!(w.contains("at most 90000 particles for an hour"), "{w}");
     assert!(w.contains("time.duration_s ≤ 2.544 s"), "{w}");
-    assert!(w.contains("RFT medium") && w.contains("a larger dt"), "{w}");
-    assert!(w.contains("more threads"), "{w}");
-    // at the default dt the larger-dt advice is left out
-    let w = cost_warning(&est, 141_512, 4.0, 1.2e-5, 1.2e-5, 2).unwrap();
+    assert!(
+        w.contains("medium.kind = \"rft\"") && w.contains("a larger dt"),
+        "{w}"
+    );
+    assert!(
+        w.contains("more threads") && w.contains("the active region"),
+        "{w}"
+    );
+    // at the default dt the larger-dt advice is left out; with an active region on, the
+    // estimate is called an upper bound and the region is not suggested again
+    let w = cost_warning(&est, 141_512, 4.0, 1.2e-5, 1.2e-5, 2, true).unwrap();
     assert!(!w.contains("a larger dt"), "{w}");
+    assert!(
+        w.contains("upper bound") && !w.contains("the active region ("),
+        "{w}"
+    );
     let small = CostEstimate::new(17_855, 200_000, 2);
-    assert!(cost_warning(&small, 17_855, 2.0, 1e-5, 1e-5, 2).is_none());
+    assert!(cost_warning(&small, 17_855, 2.0, 1e-5, 1e-5, 2, false).is_none());
 }

@@ -361,6 +361,7 @@ pub fn cost_warning(
     dt: f64,
     default_dt: f64,
     threads: usize,
+    active_region: bool,
 ) -> Option<String> {
     if est.wall_s <= COST_WARNING_S {
         return None;
@@ -377,10 +378,18 @@ pub fn cost_warning(
             "a shorter duration (time.duration_s ≤ {:.3} s for an hour)",
             duration_s * per_hour
         ),
-        "a cheaper medium (an RFT medium, once available, costs no particles; \
-         medium.kind = \"floor\" for a surface gait)"
+        "a cheaper medium (medium.kind = \"rft\" costs no particles, see README \"RFT\" for \
+         its accuracy; medium.kind = \"floor\" for a surface gait)"
             .to_string(),
     ];
+    if !active_region {
+        cheaper.insert(
+            0,
+            "the active region (medium.active_region = {}: grains far from the robot and at \
+             rest are frozen; ≈ 4× fewer integrated in the paper scene)"
+                .to_string(),
+        );
+    }
     if dt < default_dt {
         cheaper.push(format!(
             "a larger dt (the scene's {dt:.2e} s is below the DEM default {default_dt:.2e} s)"
@@ -391,9 +400,14 @@ pub fn cost_warning(
          particle-steps/s per thread)",
         ASSUMED_PARTICLE_STEPS_PER_S_PER_THREAD
     ));
+    let bound = if active_region {
+        " (an upper bound: the active region integrates only the grains near the robot)"
+    } else {
+        ""
+    };
     Some(format!(
         "cost: {particles} particles × {:.3e} steps = {:.2e} particle-steps, ≈ {hours:.1} h of \
-         wall time at the assumed throughput; cheaper: {}",
+         wall time at the assumed throughput{bound}; cheaper: {}",
         est.particle_steps / particles.max(1) as f64,
         est.particle_steps,
         cheaper.join("; ")
