@@ -2,6 +2,7 @@
 //! `timeseries.csv` (whole rows, one write each, so a crash leaves a valid prefix) and the
 //! midline top view (`midline.svg`/`.png`, drawn at the end; a plotting error only warns).
 
+pub mod charts;
 pub mod frames;
 pub mod midline;
 pub mod plots;

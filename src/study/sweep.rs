@@ -239,9 +239,41 @@ impl Sweep {
     /// unknown key fails before anything runs).
     pub fn load(path: &Path) -> Result<Sweep> {
         let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        let t: SweepToml = toml::from_str(&text)
+            .map_err(|e| Error::input(format!("sweep {}: {e}", path.display())))?;
+        Self::from_parsed(path, t)
+    }
+
+    /// A sweep made by another study (tradeoff, stability): `runs` are (label, overrides) on
+    /// `base` (relative to `source`'s directory), after the common overrides `set`; `metric`
+    /// and `x` as in a sweep file. Checked like a sweep file; errors name `source`.
+    pub fn from_runs(
+        source: &Path,
+        base: &str,
+        set: Vec<String>,
+        runs: Vec<(String, Vec<String>)>,
+        metric: Option<String>,
+        x: Option<String>,
+    ) -> Result<Sweep> {
+        let t = SweepToml {
+            base: base.to_string(),
+            set,
+            runs: runs
+                .into_iter()
+                .map(|(label, set)| RunToml {
+                    set,
+                    label: Some(label),
+                })
+                .collect(),
+            grid: Grid::default(),
+            metric,
+            x,
+        };
+        Self::from_parsed(source, t)
+    }
+
+    fn from_parsed(path: &Path, t: SweepToml) -> Result<Sweep> {
         let src = path.display();
-        let t: SweepToml =
-            toml::from_str(&text).map_err(|e| Error::input(format!("sweep {src}: {e}")))?;
         let dir = path
             .parent()
             .filter(|p| !p.as_os_str().is_empty())
