@@ -46,6 +46,96 @@ enum Command {
     Bench(BenchCmd),
     /// Run a parameter sweep (one run per point, a table and a plot), or merge shard tables.
     Sweep(SweepArgs),
+    /// Speed against accuracy: a scene at a ladder of fidelities, tradeoff.csv and the chart.
+    Tradeoff {
+        /// A study file with [[rungs]] (name + overrides each), or a scene (its dt ladder).
+        study: PathBuf,
+        /// Output directory: run-000/, …, tradeoff.csv, tradeoff.svg/.png.
+        #[arg(long)]
+        out: PathBuf,
+        /// Run only the rungs with index % N == I (I/N); then `--collect` makes the table.
+        #[arg(long, value_name = "I/N", conflicts_with = "collect")]
+        shard: Option<String>,
+        /// Make tradeoff.csv and the chart from the runs already in OUT, running nothing.
+        #[arg(long)]
+        collect: bool,
+    },
+    /// Where methods fail: stability and accuracy maps (a CSV and a chart each).
+    #[command(subcommand)]
+    Stability(StabilityCmd),
+}
+
+#[derive(Subcommand)]
+enum StabilityCmd {
+    /// DEM error against dt/t_c (elastic gas energy, binary-collision restitution) and the
+    /// watchdog's trip point.
+    Dem {
+        #[arg(long)]
+        out: PathBuf,
+        /// dt/t_c values (comma-separated).
+        #[arg(
+            long,
+            default_value = "0.005,0.01,0.02,0.05,0.1,0.15,0.2,0.3,0.5,0.7,1.0"
+        )]
+        dt_over_tc: String,
+        /// Gas velocity scale (m/s): components uniform in ±speed/2.
+        #[arg(long, default_value_t = 1.0)]
+        speed: f64,
+        /// Steps of the gas at each dt.
+        #[arg(long, default_value_t = 4000)]
+        steps: u64,
+    },
+    /// Servo tracking against kp × dt (kd = kp·0.01 s).
+    ServoGains {
+        #[arg(long)]
+        out: PathBuf,
+        /// Base scene.
+        #[arg(long, default_value = "configs/vacuum.toml")]
+        scene: PathBuf,
+        /// kp values (N·m/rad, comma-separated).
+        #[arg(long, default_value = "48,480,4800,48000")]
+        kp: String,
+        /// dt values (s, comma-separated).
+        #[arg(long, default_value = "1e-5,3e-5,1e-4,3e-4,1e-3")]
+        dt: String,
+        /// Overrides of every run (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE", default_values = ["time.duration_s=1.5"])]
+        set: Vec<String>,
+        /// Tracking rms (rad) above which a point counts as collapsed.
+        #[arg(long, default_value_t = 0.05)]
+        threshold_rad: f64,
+    },
+    /// Servo tracking against wave frequency × amplitude (speed/torque saturation).
+    ServoSaturation {
+        #[arg(long)]
+        out: PathBuf,
+        /// Base scene.
+        #[arg(long, default_value = "configs/vacuum.toml")]
+        scene: PathBuf,
+        /// Frequencies (Hz, comma-separated).
+        #[arg(long, default_value = "0.5,0.8,1,1.2,1.5,2,3")]
+        frequency: String,
+        /// A/λ values (comma-separated).
+        #[arg(long, default_value = "0.1,0.2")]
+        amplitude: String,
+        /// Overrides of every run (repeatable).
+        #[arg(
+            long = "set",
+            value_name = "KEY=VALUE",
+            default_values = ["time.duration_s=3.0", "controller.ramp_s=1.0", "time.dt_s=5e-5"]
+        )]
+        set: Vec<String>,
+        /// Tracking rms (rad) above which a point counts as collapsed.
+        #[arg(long, default_value_t = 0.05)]
+        threshold_rad: f64,
+    },
+    /// Media (override sets, e.g. DEM and RFT) compared along axes of scene parameters.
+    Media {
+        /// Study file: base, [[media]] (name + overrides), [[axes]] (name, values, set).
+        study: PathBuf,
+        #[arg(long)]
+        out: PathBuf,
+    },
 }
 
 #[derive(clap::Args)]
@@ -120,6 +210,13 @@ fn dispatch(cmd: Command) -> sandswim::Result<()> {
         }
         Command::Bed(a) => cli_dem::run_bed(&a),
         Command::Sweep(a) => sweep(a),
+        Command::Tradeoff {
+            study,
+            out,
+            shard,
+            collect,
+        } => tradeoff(study, out, shard, collect),
+        Command::Stability(c) => stability(c),
         Command::Bench(BenchCmd::Dem(a)) => cli_dem::run_bench(&a),
         Command::Bench(BenchCmd::Robot { sim_seconds, dt }) => {
             let r = sandswim::bench::bench_robot(sim_seconds, dt)?;
@@ -146,7 +243,7 @@ fn interrupt_flag() -> Arc<AtomicBool> {
 }
 
 fn sweep(a: SweepArgs) -> sandswim::Result<()> {
-    use sandswim::study::sweep::{self, Shard, Sweep, SweepOptions};
+    use sandswim::study::sweep::{self, Shard, Sweep};
     if let Some(SweepCmd::Merge { inputs, out }) = a.cmd {
         let m = sweep::merge(&inputs, &out)?;
         println!(
@@ -174,14 +271,191 @@ fn sweep(a: SweepArgs) -> sandswim::Result<()> {
         )),
         out.display()
     );
-    let opts = SweepOptions {
+    let o = sweep::run_sweep(&sw, &out, &sweep_opts(shard))?;
+    println!("done: {} runs, table {}", o.runs, o.table.display());
+    Ok(())
+}
+
+fn sweep_opts(
+    shard: Option<sandswim::study::sweep::Shard>,
+) -> sandswim::study::sweep::SweepOptions {
+    sandswim::study::sweep::SweepOptions {
         shard,
         progress: std::io::stderr().is_terminal(),
         interrupt: Some(interrupt_flag()),
+    }
+}
+
+fn tradeoff(
+    study: PathBuf,
+    out: PathBuf,
+    shard: Option<String>,
+    collect: bool,
+) -> sandswim::Result<()> {
+    use sandswim::study::tradeoff::{self, Tradeoff};
+    let shard = shard
+        .as_deref()
+        .map(str::parse::<sandswim::study::sweep::Shard>)
+        .transpose()?;
+    let t = Tradeoff::load(&study)?;
+    let table = if collect {
+        tradeoff::collect(&t, &out)?
+    } else {
+        eprintln!(
+            "sandswim: tradeoff {} ({} rungs), outputs in {}",
+            study.display(),
+            t.sweep.runs.len(),
+            out.display()
+        );
+        match tradeoff::run(&t, &out, &sweep_opts(shard)) {
+            Ok(Some(table)) => table,
+            Ok(None) => {
+                println!(
+                    "shard done; when all shards are: sandswim tradeoff {} --out {} --collect",
+                    study.display(),
+                    out.display()
+                );
+                return Ok(());
+            }
+            Err(e) => {
+                if out.join("tradeoff.csv").is_file() {
+                    eprintln!(
+                        "tradeoff.csv written with the failed rung(s): {}",
+                        out.join("tradeoff.csv").display()
+                    );
+                }
+                return Err(e);
+            }
+        }
     };
-    let o = sweep::run_sweep(&sw, &out, &opts)?;
-    println!("done: {} runs, table {}", o.runs, o.table.display());
+    let fmt = |v: Option<f64>| v.map_or("n/a".to_string(), |x| format!("{x:+.3}"));
+    for r in &table.rungs {
+        println!(
+            "{:>2} {:<40} {:>10.3e} wall s/sim s  eta {:<8}  rel. error {}",
+            r.index,
+            r.name,
+            r.wall_s_per_sim_s,
+            r.eta.map_or("n/a".to_string(), |x| format!("{x:.4}")),
+            if r.index == table.reference {
+                "(reference)".to_string()
+            } else {
+                fmt(r.rel_err_eta)
+            }
+        );
+    }
+    println!("table: {}", table.csv.display());
     Ok(())
+}
+
+fn stability(c: StabilityCmd) -> sandswim::Result<()> {
+    use sandswim::study::stability::{self, dem, media, servo};
+    match c {
+        StabilityCmd::Dem {
+            out,
+            dt_over_tc,
+            speed,
+            steps,
+        } => {
+            let ratios = stability::parse_list("--dt-over-tc", &dt_over_tc)?;
+            if !(speed.is_finite() && speed > 0.0) || steps == 0 {
+                return Err(sandswim::Error::input(format!(
+                    "stability dem: --speed {speed} must be > 0 and --steps {steps} ≥ 1"
+                )));
+            }
+            let m = dem::map(&ratios, speed, steps)?;
+            dem::write(&m, &out)?;
+            let first_trip = m.points.iter().find(|p| p.gas.tripped.is_some());
+            println!(
+                "t_c = {:.4e} s; reported stable limit dt/t_c = {}; first trip at dt/t_c = {}\n  table: {}",
+                m.t_c,
+                m.stable_limit_over_tc,
+                first_trip.map_or("none".to_string(), |p| format!("{}", p.dt_over_tc)),
+                out.join("stability-dem.csv").display()
+            );
+            Ok(())
+        }
+        StabilityCmd::ServoGains {
+            out,
+            scene,
+            kp,
+            dt,
+            set,
+            threshold_rad,
+        } => {
+            let kps = stability::parse_list("--kp", &kp)?;
+            let dts = stability::parse_list("--dt", &dt)?;
+            let spec = servo::ServoMapSpec {
+                scene: &scene,
+                set,
+                threshold_rad,
+            };
+            let pts = servo::gains(&spec, &kps, &dts, &out, &sweep_opts(None))?;
+            for p in &pts {
+                println!(
+                    "kp {:>8} dt {:>8.1e}: tracking rms {}{}",
+                    p.a,
+                    p.b,
+                    p.run
+                        .f("joint_tracking_rms_rad")
+                        .map_or("n/a".into(), |x| format!("{x:.3e} rad")),
+                    if p.collapsed { "  COLLAPSED" } else { "" }
+                );
+            }
+            println!("table: {}", out.join("servo-gains.csv").display());
+            Ok(())
+        }
+        StabilityCmd::ServoSaturation {
+            out,
+            scene,
+            frequency,
+            amplitude,
+            set,
+            threshold_rad,
+        } => {
+            let fs = stability::parse_list("--frequency", &frequency)?;
+            let amps = stability::parse_list("--amplitude", &amplitude)?;
+            let spec = servo::ServoMapSpec {
+                scene: &scene,
+                set,
+                threshold_rad,
+            };
+            let pts = servo::saturation(&spec, &fs, &amps, &out, &sweep_opts(None))?;
+            for p in &pts {
+                println!(
+                    "A/λ {:<5} f {:>5} Hz: speed demand {} rad/s, tracking rms {}{}",
+                    p.b,
+                    p.a,
+                    p.run
+                        .f("joint_amplitude_rad")
+                        .map_or("n/a".into(), |th| format!(
+                            "{:.2}",
+                            2.0 * std::f64::consts::PI * p.a * th
+                        )),
+                    p.run
+                        .f("joint_tracking_rms_rad")
+                        .map_or("n/a".into(), |x| format!("{x:.3e} rad")),
+                    if p.collapsed { "  COLLAPSED" } else { "" }
+                );
+            }
+            println!("table: {}", out.join("servo-saturation.csv").display());
+            Ok(())
+        }
+        StabilityCmd::Media { study, out } => {
+            let pts = media::run(&study, &out, &sweep_opts(None))?;
+            for p in &pts {
+                println!(
+                    "{} = {:<8} {:<12} eta {:<10} divergence {}",
+                    p.axis,
+                    p.x,
+                    p.medium,
+                    p.eta.map_or("n/a".into(), |x| format!("{x:.4}")),
+                    p.divergence.map_or("n/a".into(), |x| format!("{x:+.3}"))
+                );
+            }
+            println!("table: {}", out.join("media.csv").display());
+            Ok(())
+        }
+    }
 }
 
 fn run(scene: Option<PathBuf>, set: Vec<String>, out: Option<PathBuf>) -> sandswim::Result<()> {

@@ -1,4 +1,7 @@
-//! Studies made of many runs: parameter sweeps (`sandswim sweep`), with sharding for job
-//! arrays and a merge of the shards' tables.
+//! Studies made of many runs: parameter sweeps (`sandswim sweep`, with sharding for job arrays
+//! and a merge of the shards' tables), the speed-against-accuracy ladder (`tradeoff`) and the
+//! maps of where methods fail (`stability`).
 
+pub mod stability;
 pub mod sweep;
+pub mod tradeoff;
