@@ -4,9 +4,14 @@
 //! characteristic impact speed (default 1 m/s, a fast granular flow; physics.md §2):
 //! * default dt = `t_c/50` (≈ 1e-5 s for 6 mm plastic): restitution and contact time of a
 //!   binary collision are then within ≈ 1 % of the exact ODE;
-//! * "stable limit" = `t_c/10`: above it a collision is resolved in fewer than ~10 steps and
-//!   overlaps overshoot; beds and gases gain energy. A user dt above it is accepted (the
-//!   watchdog watches), but the watchdog's message names it as the likely cause.
+//! * "accuracy limit" = `t_c/10`: above it a collision is resolved in fewer than ~10 steps;
+//!   an elastic gas's energy error passes 5e-4 and a restitution's error 1 %
+//!   (`sandswim stability dem`);
+//! * "stable limit" = `2/ω_max` ≈ `0.50·t_c`: velocity Verlet's linear stability limit at the
+//!   peak Hertz stiffness `1.5·k·√δ_max` of a head-on impact at the characteristic speed.
+//!   Above it a collision gains energy (e > 1) and a gas blows up within a few hundred steps
+//!   (the watchdog trips; tests/stability.rs brackets it at 0.9× and 1.05×). A user dt above
+//!   the accuracy limit is accepted (the watchdog watches); its messages name the limits.
 //!
 //! Checks (stop with `Error::Run` naming cause, step and fix): non-finite state, an overlap
 //! beyond `max_overlap` of the smaller radius (default 30 %: the law is soft — a settled 6 mm
@@ -48,18 +53,27 @@ pub struct DtInfo {
     pub t_c: f64,
     /// `t_c/50`.
     pub default_dt: f64,
-    /// `t_c/10`.
+    /// `t_c/10`: coarser steps run but resolve a collision in fewer than 10 steps.
+    pub accuracy_limit: f64,
+    /// `2/ω_max` (≈ 0.50·t_c): velocity Verlet is unstable at the peak contact stiffness of a
+    /// `v_char` impact above it.
     pub stable_limit: f64,
 }
 
 impl DtInfo {
     /// From the lightest particle mass `m_min`, hardness `k` and impact speed `v_char`.
     pub fn new(m_min: f64, k: f64, v_char: f64) -> DtInfo {
-        let t_c = hertz_collision_time(0.5 * m_min, k, v_char);
+        let m_eff = 0.5 * m_min;
+        let t_c = hertz_collision_time(m_eff, k, v_char);
+        // Peak overlap of the impact (energy balance ½·m·v² = 2/5·k·δ^2.5) and the contact's
+        // stiffness there, dF/dδ = 1.5·k·√δ.
+        let delta_max = (1.25 * m_eff * v_char * v_char / k).powf(0.4);
+        let omega_max = (1.5 * k * delta_max.sqrt() / m_eff).sqrt();
         DtInfo {
             t_c,
             default_dt: t_c / 50.0,
-            stable_limit: t_c / 10.0,
+            accuracy_limit: t_c / 10.0,
+            stable_limit: 2.0 / omega_max,
         }
     }
 
@@ -67,17 +81,26 @@ impl DtInfo {
     pub fn advice(&self, dt: f64) -> String {
         if dt > self.stable_limit {
             format!(
-                "dt = {dt:.3e} s is above the stable limit ≈ {:.1e} s for these particles \
-                 (Hertz collision time {:.3e} s at the characteristic speed, /10); use dt ≤ {:.2e} s",
+                "dt = {dt:.3e} s is above the stable limit ≈ {:.2e} s for these particles \
+                 (velocity Verlet at the peak stiffness of an impact at the characteristic \
+                 speed, ≈ t_c/2 with the Hertz collision time t_c = {:.3e} s); use dt ≤ {:.2e} s",
                 self.stable_limit, self.t_c, self.default_dt
+            )
+        } else if dt > self.accuracy_limit {
+            format!(
+                "dt = {dt:.3e} s is below the stable limit ≈ {:.2e} s but above the accuracy \
+                 limit ≈ {:.2e} s (t_c/10, Hertz collision time t_c = {:.3e} s): collisions \
+                 take fewer than 10 steps, gain energy, and impacts faster than the \
+                 characteristic speed go unstable; use dt ≤ {:.2e} s",
+                self.stable_limit, self.accuracy_limit, self.t_c, self.default_dt
             )
         } else {
             format!(
-                "dt = {dt:.3e} s is within the stable limit ≈ {:.1e} s, so the likely cause is an \
-                 external force or initial overlap too large for the particles, or impacts far \
+                "dt = {dt:.3e} s is within the accuracy limit ≈ {:.1e} s, so the likely cause is \
+                 an external force or initial overlap too large for the particles, or impacts far \
                  faster than the characteristic speed; reduce dt (e.g. to {:.2e} s) or check the \
                  initial state and external forces",
-                self.stable_limit,
+                self.accuracy_limit,
                 self.default_dt / 4.0
             )
         }
