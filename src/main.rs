@@ -96,7 +96,7 @@ enum StabilityCmd {
         #[arg(long, default_value = "48,480,4800,48000")]
         kp: String,
         /// dt values (s, comma-separated).
-        #[arg(long, default_value = "1e-5,3e-5,1e-4,3e-4,1e-3")]
+        #[arg(long, default_value = "1e-5,3e-5,1e-4,3e-4,1e-3,3e-3,1e-2,3e-2")]
         dt: String,
         /// Overrides of every run (repeatable).
         #[arg(long = "set", value_name = "KEY=VALUE", default_values = ["time.duration_s=1.5"])]

@@ -234,9 +234,12 @@ fn draw<DB: DrawingBackend>(
                     (true, false) => p.label.clone(),
                     (false, false) => format!("{}: {}", p.tag, p.label),
                 };
+                // Left of the point when it would run off the right edge (≈ 7 px a char).
+                let w = 7 * t.chars().count() as i32;
+                let x = if px + 8 + w > SIZE.0 as i32 { px - 8 - w } else { px + 8 };
                 root.draw(&Text::new(
                     t,
-                    (px + 8, py - 16),
+                    (x.max(0), py - 16),
                     ("sans-serif", 13).into_font(),
                 ))
                 .map_err(err)?;

@@ -275,7 +275,7 @@ pub fn write(m: &DemMap, out: &Path) -> Result<()> {
             let (step, _) = p.gas.tripped.as_ref()?;
             Some(Point {
                 x: p.dt_over_tc,
-                y: p.gas.energy_error.max(1e-12),
+                y: p.gas.energy_error,
                 tag: tag(i),
                 label: format!("tripped at step {step}"),
             })
