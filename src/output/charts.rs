@@ -236,7 +236,11 @@ fn draw<DB: DrawingBackend>(
                 };
                 // Left of the point when it would run off the right edge (≈ 7 px a char).
                 let w = 7 * t.chars().count() as i32;
-                let x = if px + 8 + w > SIZE.0 as i32 { px - 8 - w } else { px + 8 };
+                let x = if px + 8 + w > SIZE.0 as i32 {
+                    px - 8 - w
+                } else {
+                    px + 8
+                };
                 root.draw(&Text::new(
                     t,
                     (x.max(0), py - 16),
