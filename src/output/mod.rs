@@ -4,6 +4,7 @@
 //! complete; a plotting error only warns) and frames (each file atomic). Every other file
 //! sandswim writes (bed files, sweep tables) goes through [`write_atomic`] too.
 
+pub mod charts;
 pub mod frames;
 pub mod midline;
 pub mod plots;
