@@ -8,6 +8,7 @@ use crate::output::frames::FrameWriter;
 use crate::output::midline::MidlineRecorder;
 use crate::output::summary::Summary;
 use crate::output::timeseries::TimeSeries;
+use crate::output::tracking::TrackingRecorder;
 use crate::output::write_atomic;
 use crate::scene::LoadedScene;
 use crate::setup::{self, Setup};
@@ -80,6 +81,7 @@ pub fn run_scene(scene: &LoadedScene, out_dir: &Path, opts: &RunOptions) -> Resu
     metrics.record_com(sim.time(), sim.com());
     let mut midline = MidlineRecorder::new(sim.dt());
     midline.maybe_record(&sim);
+    let mut tracking = TrackingRecorder::new(&sim);
     let mut frames = if s.output.frames_hz > 0.0 {
         let mut f = FrameWriter::new(out_dir, s.output.frames_hz, sim.dt())?;
         f.maybe_write(&sim)?;
@@ -108,6 +110,7 @@ pub fn run_scene(scene: &LoadedScene, out_dir: &Path, opts: &RunOptions) -> Resu
         metrics.record_com(t, sim.com());
         metrics.record_joints(t, sim.joints());
         midline.maybe_record(&sim);
+        tracking.maybe_record(&sim);
         if let Some(f) = frames.as_mut() {
             f.maybe_write(&sim)?;
         }
@@ -129,6 +132,7 @@ pub fn run_scene(scene: &LoadedScene, out_dir: &Path, opts: &RunOptions) -> Resu
     summary.error = result.as_ref().err().map(|e| e.to_string());
     write_summary(&summary)?;
     midline.write_plots(out_dir);
+    tracking.write_plots(out_dir);
     result.map(|_| summary)
 }
 

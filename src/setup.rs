@@ -98,6 +98,15 @@ fn servo_params(model: &RobotModel, scene: &LoadedScene) -> Result<Vec<Servo>> {
                 if let Some(v) = o.deadband_rad {
                     p.deadband = v;
                 }
+                if let Some(v) = o.torque_speed_curve {
+                    p.torque_speed_curve = v;
+                }
+                if let Some(v) = o.resolution_rad {
+                    p.resolution = v;
+                }
+                if let Some(v) = o.rate_hz {
+                    p.rate_hz = Some(v);
+                }
             };
             apply(&mut p, &sec.all());
             if let Some(o) = sec.joints.get(&j.name) {
@@ -106,6 +115,38 @@ fn servo_params(model: &RobotModel, scene: &LoadedScene) -> Result<Vec<Servo>> {
             Servo::new(p)
         })
         .collect())
+}
+
+/// Warnings for digital servos (`servo.rate_hz`) whose explicit loop is likely unstable:
+/// kd·T/I > 2, with T the update period and I the child link's moment of inertia about the
+/// joint axis (an estimate of the joint's effective inertia; the torque limit bounds the
+/// resulting oscillation, but the joint chatters between ±limit).
+pub fn digital_servo_warnings(model: &RobotModel, servos: &[Servo], dt: f64) -> Vec<String> {
+    let mut out = Vec::new();
+    for (j, s) in model.joints.iter().zip(servos) {
+        let Some(hz) = s.params.rate_hz else { continue };
+        if j.kind == crate::robot::JointKind::Prismatic {
+            continue;
+        }
+        let link = &model.links[j.child];
+        let a = j.axis;
+        let r = link.com;
+        let inertia = a.dot(link.inertia * a) + link.mass * (r.length_squared() - r.dot(a).powi(2));
+        let period = crate::sim::control_every(Some(hz), dt) as f64 * dt;
+        if s.params.kd * period / inertia > 2.0 {
+            out.push(format!(
+                "servo.rate_hz = {hz} on joint '{}': an explicit loop with kd = {} N·m·s/rad \
+                 every {period:e} s is likely unstable (kd·T/I = {:.1} > 2, I ≈ {inertia:.3e} \
+                 kg·m²); use kd < {:.3e} or rate_hz > {:.0}",
+                j.name,
+                s.params.kd,
+                s.params.kd * period / inertia,
+                2.0 * inertia / period,
+                s.params.kd / (2.0 * inertia)
+            ));
+        }
+    }
+    out
 }
 
 fn unknown_joint(scene: &LoadedScene, field: &str, name: &str, model: &RobotModel) -> Error {
@@ -439,6 +480,10 @@ pub fn build_with(scene: &LoadedScene, opts: &BuildOptions) -> Result<Setup> {
         for w in &warnings {
             eprintln!("warning: {w}");
         }
+    }
+    for w in digital_servo_warnings(&model, &servos, s.time.dt_s) {
+        eprintln!("warning: {w}");
+        warnings.push(w);
     }
     let medium = medium(scene, bed.as_ref(), &robot)?;
     drop(bed);

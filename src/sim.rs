@@ -2,7 +2,8 @@
 //!
 //! The stages of `step`, in order (design.md, "Data flow of one step"):
 //! 1. read the joint state; 2. tick the controller if due (targets held between ticks);
-//! 3. servos turn targets into motor commands (rate limit, PD gains, torque limit);
+//! 3. servos turn targets into motor commands or held joint torques (rate limit, quantisation,
+//!    deadband, PD, torque–speed limit: `robot::servo`);
 //! 4. the medium computes one wrench per link from the links' state at t;
 //! 5. wrenches replace last step's external forces, rapier steps the multibody;
 //! 6. the medium advances its own state; 7. the watchdog checks the robot's state.
@@ -11,7 +12,7 @@ use crate::control::{ControlInput, Controller, JointTarget};
 use crate::error::{Error, Result};
 use crate::math::Vector;
 use crate::medium::{LinkState, Medium, Wrench};
-use crate::robot::{MotorCommand, RobotBody, RobotModel, Servo, ServoCommand};
+use crate::robot::{JointKind, MotorCommand, RobotBody, RobotModel, Servo, ServoCommand};
 use std::time::Instant;
 
 /// A running simulation.
@@ -31,6 +32,10 @@ pub struct Simulation {
     links: Vec<LinkState>,
     wrenches: Vec<Wrench>,
     motor_cmds: Vec<MotorCommand>,
+    /// Per servo: physics steps per update of a digital servo (`None`: continuous).
+    servo_every: Vec<Option<u64>>,
+    /// Wrenches handed to rapier: the medium's, the probe and digital servos' joint torques.
+    applied: Vec<Wrench>,
     /// An extra force on one link (tests and probes).
     probe: Option<(usize, Vector)>,
     /// Wall seconds per stage of `step`, for the run's profile.
@@ -61,7 +66,8 @@ pub struct JointArrays {
     pub positions: Vec<f64>,
     /// Joint velocities at the start of the step.
     pub velocities: Vec<f64>,
-    /// Servo torque the PD law asked for, after clamping (N·m).
+    /// Servo torque (N·m): the servo law after its limits, evaluated at the start of the step
+    /// (continuous servos) or held since the last update (digital servos).
     pub torques: Vec<f64>,
 }
 
@@ -85,6 +91,10 @@ impl Simulation {
         let dt = robot.dt();
         let control_every = control_every(controller.rate_hz(), dt);
         let links = model.links.len();
+        let servo_every = servos
+            .iter()
+            .map(|s| s.params.rate_hz.map(|hz| self::control_every(Some(hz), dt)))
+            .collect();
         let mut sim = Simulation {
             model,
             robot,
@@ -105,6 +115,8 @@ impl Simulation {
             links: Vec::with_capacity(links),
             wrenches: vec![Wrench::ZERO; links],
             motor_cmds: vec![MotorCommand::default(); n],
+            servo_every,
+            applied: vec![Wrench::ZERO; links],
             probe: None,
             profile: StageSeconds::default(),
         };
@@ -207,6 +219,30 @@ impl Simulation {
         self.next_control_step = self.steps;
     }
 
+    /// Sets the joint targets by hand, one per joint in `model.joints` order, held until the
+    /// next call. The controller is replaced by [`Manual`](crate::control::Manual), which
+    /// never changes targets, so from here on the caller drives the robot.
+    pub fn set_targets(&mut self, targets: &[JointTarget]) -> Result<()> {
+        if targets.len() != self.state.targets.len() {
+            return Err(Error::input(format!(
+                "set_targets: {} targets for {} joints",
+                targets.len(),
+                self.state.targets.len()
+            )));
+        }
+        check_targets(targets, self.time())?;
+        if self.controller.kind() != "manual" {
+            self.set_controller(Box::new(crate::control::Manual));
+        }
+        self.state.targets.copy_from_slice(targets);
+        Ok(())
+    }
+
+    /// The servos (parameters and state), in joint order.
+    pub fn servos(&self) -> &[Servo] {
+        &self.servos
+    }
+
     /// Ends the run: tells the controller (an external process says goodbye and exits).
     pub fn finish(&mut self) -> Result<()> {
         self.controller.finish()
@@ -241,18 +277,34 @@ impl Simulation {
         for k in 0..self.servos.len() {
             let t = st.targets[k];
             let servo = &mut self.servos[k];
-            let cmd = servo.command(t.position, t.velocity, self.dt);
-            st.commands[k] = cmd;
-            let angle = st.positions[k];
-            st.torques[k] = servo.pd_torque(&cmd, angle, st.velocities[k]);
-            let p = servo.params;
-            self.motor_cmds[k] = MotorCommand {
-                target_position: servo.p_set_point(cmd.position, angle),
-                target_velocity: cmd.velocity,
-                kp: p.kp,
-                kd: p.kd,
-                max_effort: p.max_torque,
-            };
+            let (angle, velocity) = (st.positions[k], st.velocities[k]);
+            match self.servo_every[k] {
+                None => {
+                    // Continuous: rapier's implicit motor, its P set point moved so that the
+                    // P term at the start of the step is kp·e, its max force the curve's limit.
+                    let cmd = servo.command(t.position, t.velocity, self.dt);
+                    let out = servo.evaluate(&cmd, angle, velocity);
+                    st.commands[k] = cmd;
+                    st.torques[k] = out.torque;
+                    let p = servo.params;
+                    self.motor_cmds[k] = MotorCommand {
+                        target_position: angle + out.error,
+                        target_velocity: cmd.velocity,
+                        kp: p.kp,
+                        kd: p.kd,
+                        max_effort: out.limit,
+                    };
+                }
+                Some(every) => {
+                    // Digital: evaluate at the servo's ticks, hold the torque in between.
+                    if self.steps.is_multiple_of(every) {
+                        let cmd = servo.command(t.position, t.velocity, every as f64 * self.dt);
+                        st.commands[k] = cmd;
+                        st.torques[k] = servo.evaluate(&cmd, angle, velocity).torque;
+                    }
+                    self.motor_cmds[k] = MotorCommand::default();
+                }
+            }
         }
         self.robot.set_motors(&self.motor_cmds);
         let t1 = Instant::now();
@@ -270,7 +322,9 @@ impl Simulation {
             }
         }
         let t2 = Instant::now();
-        self.robot.apply_wrenches(&self.wrenches);
+        self.applied.clone_from(&self.wrenches);
+        self.add_joint_torques();
+        self.robot.apply_wrenches(&self.applied);
         self.robot.step();
         let t3 = Instant::now();
         self.medium.advance(self.dt)?;
@@ -283,6 +337,34 @@ impl Simulation {
         self.steps += 1;
         self.robot.read_link_states(&mut self.links);
         self.check_robot()
+    }
+
+    /// Adds the held torques of digital servos to `applied` as joint actuation: an equal and
+    /// opposite couple about the joint's world axis on child and parent (a prismatic joint:
+    /// equal and opposite forces along the axis at the child's centre of mass), so the
+    /// robot's total force and moment are unchanged.
+    fn add_joint_torques(&mut self) {
+        for (k, j) in self.model.joints.iter().enumerate() {
+            if self.servo_every[k].is_none() {
+                continue;
+            }
+            let tau = self.state.torques[k];
+            let (p, c) = (j.parent, j.child);
+            let axis = self.links[p].pose.rotation * (j.origin.rotation * j.axis);
+            match j.kind {
+                JointKind::Revolute | JointKind::Continuous => {
+                    self.applied[c].torque += axis * tau;
+                    self.applied[p].torque -= axis * tau;
+                }
+                JointKind::Prismatic => {
+                    let f = axis * tau;
+                    let lever = self.links[c].com - self.links[p].com;
+                    self.applied[c].force += f;
+                    self.applied[p].force -= f;
+                    self.applied[p].torque -= lever.cross(f);
+                }
+            }
+        }
     }
 
     /// The robot's state must stay finite.

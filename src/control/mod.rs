@@ -90,3 +90,18 @@ pub trait Controller: Send {
         Ok(())
     }
 }
+
+/// A controller that never changes the targets: whatever `Simulation::set_targets` last set
+/// (zero before) is held. `Simulation::set_targets` installs it.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Manual;
+
+impl Controller for Manual {
+    fn kind(&self) -> &'static str {
+        "manual"
+    }
+
+    fn targets(&mut self, _: &ControlInput<'_>, _: &mut [JointTarget]) -> Result<()> {
+        Ok(())
+    }
+}

@@ -1,12 +1,14 @@
 //! What a run writes: `summary.json` (atomically replaced, valid at every instant),
 //! `timeseries.csv` (whole rows, one write each, so a crash leaves a valid prefix) and the
-//! midline top view (`midline.svg`/`.png`, drawn at the end; a plotting error only warns).
+//! midline top view (`midline.svg`/`.png`), the joint tracking and power plots
+//! (`tracking.svg`/`.png`, `power.svg`/`.png`), drawn at the end; a plotting error only warns.
 
 pub mod frames;
 pub mod midline;
 pub mod plots;
 pub mod summary;
 pub mod timeseries;
+pub mod tracking;
 pub mod vtk_robot;
 
 use crate::error::{Error, Result};

@@ -72,7 +72,7 @@ pub fn midline(m: &MidlineRecorder, out_dir: &Path) {
 }
 
 /// Runs a drawing closure, turning an error or a panic into a warning.
-fn guarded(path: &Path, f: impl FnOnce() -> Result<(), String>) {
+pub(crate) fn guarded(path: &Path, f: impl FnOnce() -> Result<(), String>) {
     match std::panic::catch_unwind(std::panic::AssertUnwindSafe(f)) {
         Ok(Ok(())) => {}
         Ok(Err(e)) => eprintln!("warning: could not draw {}: {e}", path.display()),
@@ -81,12 +81,12 @@ fn guarded(path: &Path, f: impl FnOnce() -> Result<(), String>) {
 }
 
 /// A text style plotters skips drawing (alpha 0), for the font-less PNGs.
-fn invisible() -> TextStyle<'static> {
+pub(crate) fn invisible() -> TextStyle<'static> {
     ("sans-serif", 12).into_font().color(&TRANSPARENT)
 }
 
 /// Approximate viridis colour map, `t` in [0, 1].
-fn viridis(t: f64) -> RGBColor {
+pub(crate) fn viridis(t: f64) -> RGBColor {
     const STOPS: [(f64, f64, f64); 5] = [
         (68.0, 1.0, 84.0),
         (59.0, 82.0, 139.0),
@@ -108,7 +108,7 @@ fn viridis(t: f64) -> RGBColor {
 }
 
 /// A padded range covering `vals` (a unit range when there are none).
-fn padded(vals: impl Iterator<Item = f64>) -> Range<f64> {
+pub(crate) fn padded(vals: impl Iterator<Item = f64>) -> Range<f64> {
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
     for v in vals.filter(|v| v.is_finite()) {
         lo = lo.min(v);

@@ -1,5 +1,5 @@
 //! `timeseries.csv`: time, COM position and heading, and per joint target / actual angle /
-//! velocity / servo torque. Each row is formatted whole and written with one `write_all` on an
+//! velocity / servo torque / servo power (τ·θ̇). Each row is formatted whole and written with one `write_all` on an
 //! unbuffered file, so the file is a valid CSV prefix at any instant.
 
 use crate::error::{Error, Result};
@@ -30,7 +30,7 @@ impl TimeSeries {
             let n = &j.name;
             let _ = write!(
                 header,
-                ",{n}_target_rad,{n}_angle_rad,{n}_velocity_rad_s,{n}_torque_n_m"
+                ",{n}_target_rad,{n}_angle_rad,{n}_velocity_rad_s,{n}_torque_n_m,{n}_power_w"
             );
         }
         header.push('\n');
@@ -62,8 +62,12 @@ impl TimeSeries {
         for k in 0..j.positions.len() {
             let _ = write!(
                 row,
-                ",{:.9},{:.9},{:.9},{:.9}",
-                j.targets[k].position, j.positions[k], j.velocities[k], j.torques[k]
+                ",{:.9},{:.9},{:.9},{:.9},{:.9}",
+                j.targets[k].position,
+                j.positions[k],
+                j.velocities[k],
+                j.torques[k],
+                j.torques[k] * j.velocities[k]
             );
         }
         row.push('\n');

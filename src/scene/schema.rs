@@ -66,7 +66,7 @@ fn yes() -> bool {
 }
 
 /// Servo settings: defaults for every joint (from the URDF limits when absent) and per-joint
-/// overrides.
+/// overrides (`robot::servo` describes the model).
 #[derive(Clone, Debug, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ServoSection {
@@ -74,12 +74,18 @@ pub struct ServoSection {
     pub kp: Option<f64>,
     /// Derivative gain for every joint (N·m·s/rad).
     pub kd: Option<f64>,
-    /// Torque limit for every joint (N·m).
+    /// Stall torque for every joint (N·m).
     pub max_torque_n_m: Option<f64>,
-    /// Speed limit for every joint (rad/s).
+    /// No-load speed for every joint (rad/s).
     pub max_speed_rad_s: Option<f64>,
     /// Position-error deadband for every joint (rad).
     pub deadband_rad: Option<f64>,
+    /// Linear torque–speed curve on (default) or off for every joint.
+    pub torque_speed_curve: Option<bool>,
+    /// Position resolution of measured angle and set point (rad); 0 = exact.
+    pub resolution_rad: Option<f64>,
+    /// Servo loop rate (Hz), torque held between updates; absent = continuous.
+    pub rate_hz: Option<f64>,
     /// Per joint name.
     #[serde(default)]
     pub joints: BTreeMap<String, ServoOverride>,
@@ -94,6 +100,9 @@ impl ServoSection {
             max_torque_n_m: self.max_torque_n_m,
             max_speed_rad_s: self.max_speed_rad_s,
             deadband_rad: self.deadband_rad,
+            torque_speed_curve: self.torque_speed_curve,
+            resolution_rad: self.resolution_rad,
+            rate_hz: self.rate_hz,
         }
     }
 }
@@ -106,12 +115,18 @@ pub struct ServoOverride {
     pub kp: Option<f64>,
     /// Derivative gain (N·m·s/rad).
     pub kd: Option<f64>,
-    /// Torque limit (N·m).
+    /// Stall torque (N·m).
     pub max_torque_n_m: Option<f64>,
-    /// Speed limit (rad/s).
+    /// No-load speed (rad/s).
     pub max_speed_rad_s: Option<f64>,
     /// Position-error deadband (rad).
     pub deadband_rad: Option<f64>,
+    /// Linear torque–speed curve on or off.
+    pub torque_speed_curve: Option<bool>,
+    /// Position resolution (rad); 0 = exact.
+    pub resolution_rad: Option<f64>,
+    /// Servo loop rate (Hz); absent = continuous.
+    pub rate_hz: Option<f64>,
 }
 
 /// The controller.

@@ -53,6 +53,12 @@ impl Check<'_> {
         if let Some(v) = s.deadband_rad {
             self.non_negative(&format!("{prefix}deadband_rad"), v)?;
         }
+        if let Some(v) = s.resolution_rad {
+            self.non_negative(&format!("{prefix}resolution_rad"), v)?;
+        }
+        if let Some(v) = s.rate_hz {
+            self.positive(&format!("{prefix}rate_hz"), v)?;
+        }
         Ok(())
     }
 }

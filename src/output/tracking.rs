@@ -1,0 +1,206 @@
+//! Joint tracking and mechanical power over a run: at up to [`TrackingRecorder::RATE_HZ`] the
+//! controller target, the joint angle and the servo power τ·θ̇ of every joint. At the end of
+//! a run it is drawn as `tracking.svg`/`.png` (one panel per joint, head first: target in
+//! black, actual in colour) and `power.svg`/`.png` (the robot's total mechanical power in
+//! black, each joint's in colour), with the text-free PNG convention of `output::plots`.
+
+use crate::output::plots::{guarded, invisible, padded, viridis};
+use crate::sim::Simulation;
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use std::path::Path;
+
+/// Recorded tracking and power of one run.
+#[derive(Clone, Debug, Default)]
+pub struct TrackingRecorder {
+    /// Physics steps between samples.
+    every: u64,
+    /// Joint names (panel order).
+    pub joints: Vec<String>,
+    /// Sample times (s).
+    pub times: Vec<f64>,
+    /// Per sample, per joint: controller target (rad).
+    pub targets: Vec<Vec<f64>>,
+    /// Per sample, per joint: joint angle (rad).
+    pub angles: Vec<Vec<f64>>,
+    /// Per sample, per joint: servo power τ·θ̇ (W).
+    pub powers: Vec<Vec<f64>>,
+}
+
+impl TrackingRecorder {
+    /// Largest sampling rate (Hz); the physics rate if that is lower.
+    pub const RATE_HZ: f64 = 250.0;
+
+    /// A recorder for `sim`.
+    pub fn new(sim: &Simulation) -> Self {
+        TrackingRecorder {
+            every: ((1.0 / (Self::RATE_HZ * sim.dt())).round() as u64).max(1),
+            joints: sim.model.joints.iter().map(|j| j.name.clone()).collect(),
+            ..Default::default()
+        }
+    }
+
+    /// Records the current state if it is a sampling step.
+    pub fn maybe_record(&mut self, sim: &Simulation) {
+        if !sim.steps().is_multiple_of(self.every) {
+            return;
+        }
+        let j = sim.joints();
+        self.times.push(sim.time());
+        self.targets
+            .push(j.targets.iter().map(|t| t.position).collect());
+        self.angles.push(j.positions.clone());
+        self.powers.push(
+            j.torques
+                .iter()
+                .zip(&j.velocities)
+                .map(|(t, v)| t * v)
+                .collect(),
+        );
+    }
+
+    /// Writes `tracking.svg`/`.png` and `power.svg`/`.png` into `out_dir`; warns on failure.
+    pub fn write_plots(&self, out_dir: &Path) {
+        if self.times.is_empty() || self.joints.is_empty() {
+            return;
+        }
+        let size = (900, 160 * self.joints.len() as u32 + 80);
+        let svg = out_dir.join("tracking.svg");
+        guarded(&svg, || {
+            let root = SVGBackend::new(&svg, size).into_drawing_area();
+            self.draw_tracking(&root, true)?;
+            root.present().map_err(|e| e.to_string())
+        });
+        let png = out_dir.join("tracking.png");
+        guarded(&png, || {
+            let root = BitMapBackend::new(&png, size).into_drawing_area();
+            self.draw_tracking(&root, false)?;
+            root.present().map_err(|e| e.to_string())
+        });
+        let svg = out_dir.join("power.svg");
+        guarded(&svg, || {
+            let root = SVGBackend::new(&svg, (900, 500)).into_drawing_area();
+            self.draw_power(&root, true)?;
+            root.present().map_err(|e| e.to_string())
+        });
+        let png = out_dir.join("power.png");
+        guarded(&png, || {
+            let root = BitMapBackend::new(&png, (900, 500)).into_drawing_area();
+            self.draw_power(&root, false)?;
+            root.present().map_err(|e| e.to_string())
+        });
+    }
+
+    fn colour(&self, k: usize) -> RGBColor {
+        let n = self.joints.len();
+        viridis(if n <= 1 {
+            0.0
+        } else {
+            0.85 * k as f64 / (n - 1) as f64
+        })
+    }
+
+    fn draw_tracking<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, Shift>,
+        text: bool,
+    ) -> Result<(), String> {
+        let err = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
+        root.fill(&WHITE).map_err(err)?;
+        let root = if text {
+            root.titled(
+                "joint tracking: target (black) and actual angle (colour), rad, against time (s)",
+                ("sans-serif", 16),
+            )
+            .map_err(err)?
+        } else {
+            root.margin(30, 0, 0, 0)
+        };
+        let x = padded(self.times.iter().copied());
+        let panels = root.split_evenly((self.joints.len(), 1));
+        for (k, panel) in panels.iter().enumerate() {
+            let series = |v: &Vec<Vec<f64>>| -> Vec<(f64, f64)> {
+                self.times.iter().zip(v).map(|(&t, r)| (t, r[k])).collect()
+            };
+            let (target, actual) = (series(&self.targets), series(&self.angles));
+            let y = padded(target.iter().chain(&actual).map(|p| p.1));
+            let mut b = ChartBuilder::on(panel);
+            b.margin(8);
+            if text {
+                b.x_label_area_size(25).y_label_area_size(60);
+            }
+            let mut chart = b.build_cartesian_2d(x.clone(), y).map_err(err)?;
+            let mut mesh = chart.configure_mesh();
+            if text {
+                mesh.y_desc(self.joints[k].as_str());
+            } else {
+                mesh.label_style(invisible());
+            }
+            mesh.draw().map_err(err)?;
+            chart
+                .draw_series(LineSeries::new(target, BLACK.stroke_width(2)))
+                .map_err(err)?;
+            chart
+                .draw_series(LineSeries::new(actual, self.colour(k).stroke_width(1)))
+                .map_err(err)?;
+        }
+        Ok(())
+    }
+
+    fn draw_power<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, Shift>,
+        text: bool,
+    ) -> Result<(), String> {
+        let err = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
+        root.fill(&WHITE).map_err(err)?;
+        let total: Vec<(f64, f64)> = self
+            .times
+            .iter()
+            .zip(&self.powers)
+            .map(|(&t, p)| (t, p.iter().sum()))
+            .collect();
+        let y = padded(
+            self.powers
+                .iter()
+                .flatten()
+                .copied()
+                .chain(total.iter().map(|p| p.1)),
+        );
+        let mut b = ChartBuilder::on(root);
+        b.margin(15);
+        if text {
+            b.caption(
+                "mechanical power τ·ω: robot total (black), per joint (colour, head purple)",
+                ("sans-serif", 16),
+            )
+            .x_label_area_size(40)
+            .y_label_area_size(70);
+        }
+        let mut chart = b
+            .build_cartesian_2d(padded(self.times.iter().copied()), y)
+            .map_err(err)?;
+        let mut mesh = chart.configure_mesh();
+        if text {
+            mesh.x_desc("time (s)").y_desc("power (W)");
+        } else {
+            mesh.label_style(invisible());
+        }
+        mesh.draw().map_err(err)?;
+        for k in 0..self.joints.len() {
+            let pts: Vec<(f64, f64)> = self
+                .times
+                .iter()
+                .zip(&self.powers)
+                .map(|(&t, p)| (t, p[k]))
+                .collect();
+            chart
+                .draw_series(LineSeries::new(pts, self.colour(k).stroke_width(1)))
+                .map_err(err)?;
+        }
+        chart
+            .draw_series(LineSeries::new(total, BLACK.stroke_width(2)))
+            .map_err(err)?;
+        Ok(())
+    }
+}
