@@ -117,10 +117,11 @@ fn servo_params(model: &RobotModel, scene: &LoadedScene) -> Result<Vec<Servo>> {
         .collect())
 }
 
-/// Warnings for digital servos (`servo.rate_hz`) whose explicit loop is likely unstable:
-/// kd·T/I > 2, with T the update period and I the child link's moment of inertia about the
-/// joint axis (an estimate of the joint's effective inertia; the torque limit bounds the
-/// resulting oscillation, but the joint chatters between ±limit).
+/// Warnings for digital servos (`servo.rate_hz`) whose explicit loop is likely unstable.
+/// With the torque held over the update period T, a joint of effective inertia I needs
+/// kd·T/I < 2 and kp·T²/I < 4; I is estimated as half the smaller moment of inertia of the
+/// two links about their centres of mass along the axis (two free links pinned together have
+/// about that). The torque limit bounds the instability: the joint chatters at ±limit.
 pub fn digital_servo_warnings(model: &RobotModel, servos: &[Servo], dt: f64) -> Vec<String> {
     let mut out = Vec::new();
     for (j, s) in model.joints.iter().zip(servos) {
@@ -128,21 +129,23 @@ pub fn digital_servo_warnings(model: &RobotModel, servos: &[Servo], dt: f64) -> 
         if j.kind == crate::robot::JointKind::Prismatic {
             continue;
         }
-        let link = &model.links[j.child];
-        let a = j.axis;
-        let r = link.com;
-        let inertia = a.dot(link.inertia * a) + link.mass * (r.length_squared() - r.dot(a).powi(2));
+        let (parent, child) = (&model.links[j.parent], &model.links[j.child]);
+        // The axis in the parent's frame for the parent, in the child's (= joint) frame for
+        // the child.
+        let ap = j.origin.rotation * j.axis;
+        let inertia = 0.5 * (ap.dot(parent.inertia * ap)).min(j.axis.dot(child.inertia * j.axis));
         let period = crate::sim::control_every(Some(hz), dt) as f64 * dt;
-        if s.params.kd * period / inertia > 2.0 {
+        let (p, d) = (
+            s.params.kp * period * period / inertia,
+            s.params.kd * period / inertia,
+        );
+        if d > 2.0 || p > 4.0 {
             out.push(format!(
-                "servo.rate_hz = {hz} on joint '{}': an explicit loop with kd = {} N·m·s/rad \
-                 every {period:e} s is likely unstable (kd·T/I = {:.1} > 2, I ≈ {inertia:.3e} \
-                 kg·m²); use kd < {:.3e} or rate_hz > {:.0}",
-                j.name,
-                s.params.kd,
-                s.params.kd * period / inertia,
-                2.0 * inertia / period,
-                s.params.kd / (2.0 * inertia)
+                "servo.rate_hz = {hz} on joint '{}': the explicit loop (kp = {}, kd = {}, \
+                 torque held {period:e} s) is likely unstable: kd·T/I = {d:.2} (needs < 2), \
+                 kp·T²/I = {p:.2} (needs < 4), I ≈ {inertia:.2e} kg·m²; lower the gains or \
+                 raise the rate",
+                j.name, s.params.kp, s.params.kd
             ));
         }
     }

@@ -1,8 +1,10 @@
 //! Joint tracking and mechanical power over a run: at up to [`TrackingRecorder::RATE_HZ`] the
-//! controller target, the joint angle and the servo power τ·θ̇ of every joint. At the end of
-//! a run it is drawn as `tracking.svg`/`.png` (one panel per joint, head first: target in
-//! black, actual in colour) and `power.svg`/`.png` (the robot's total mechanical power in
-//! black, each joint's in colour), with the text-free PNG convention of `output::plots`.
+//! controller target and the joint angle of every joint, and at [`TrackingRecorder::POWER_HZ`]
+//! each joint's servo power τ·θ̇ averaged over every physics step of the bin (the raw power
+//! chatters at the control and contact time scales). At the end of a run it is drawn as
+//! `tracking.svg`/`.png` (one panel per joint, head first: target in black, actual in colour)
+//! and `power.svg`/`.png` (the robot's total mechanical power in black, each joint's in
+//! colour), with the text-free PNG convention of `output::plots`.
 
 use crate::output::plots::{guarded, invisible, padded, viridis};
 use crate::sim::Simulation;
@@ -23,40 +25,58 @@ pub struct TrackingRecorder {
     pub targets: Vec<Vec<f64>>,
     /// Per sample, per joint: joint angle (rad).
     pub angles: Vec<Vec<f64>>,
-    /// Per sample, per joint: servo power τ·θ̇ (W).
+    /// Bin centre times of the power samples (s).
+    pub power_times: Vec<f64>,
+    /// Per bin, per joint: mean servo power τ·θ̇ (W).
     pub powers: Vec<Vec<f64>>,
+    /// Physics steps per power bin.
+    power_every: u64,
+    /// The running bin: sums per joint and step count.
+    bin: Vec<f64>,
+    bin_steps: u64,
 }
 
 impl TrackingRecorder {
     /// Largest sampling rate (Hz); the physics rate if that is lower.
     pub const RATE_HZ: f64 = 250.0;
+    /// Power bins per second (20 ms each).
+    pub const POWER_HZ: f64 = 50.0;
 
     /// A recorder for `sim`.
     pub fn new(sim: &Simulation) -> Self {
+        let n = sim.model.joints.len();
         TrackingRecorder {
             every: ((1.0 / (Self::RATE_HZ * sim.dt())).round() as u64).max(1),
+            power_every: ((1.0 / (Self::POWER_HZ * sim.dt())).round() as u64).max(1),
             joints: sim.model.joints.iter().map(|j| j.name.clone()).collect(),
+            bin: vec![0.0; n],
             ..Default::default()
         }
     }
 
-    /// Records the current state if it is a sampling step.
+    /// Call after every step: accumulates the power, samples tracking on sampling steps.
     pub fn maybe_record(&mut self, sim: &Simulation) {
+        let j = sim.joints();
+        if sim.steps() > 0 {
+            for (k, b) in self.bin.iter_mut().enumerate() {
+                *b += j.torques[k] * j.velocities[k];
+            }
+            self.bin_steps += 1;
+            if self.bin_steps == self.power_every {
+                let n = self.bin_steps as f64;
+                self.power_times.push(sim.time() - 0.5 * n * sim.dt());
+                self.powers.push(self.bin.iter().map(|b| b / n).collect());
+                self.bin.fill(0.0);
+                self.bin_steps = 0;
+            }
+        }
         if !sim.steps().is_multiple_of(self.every) {
             return;
         }
-        let j = sim.joints();
         self.times.push(sim.time());
         self.targets
             .push(j.targets.iter().map(|t| t.position).collect());
         self.angles.push(j.positions.clone());
-        self.powers.push(
-            j.torques
-                .iter()
-                .zip(&j.velocities)
-                .map(|(t, v)| t * v)
-                .collect(),
-        );
     }
 
     /// Writes `tracking.svg`/`.png` and `power.svg`/`.png` into `out_dir`; warns on failure.
@@ -155,7 +175,7 @@ impl TrackingRecorder {
         let err = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
         root.fill(&WHITE).map_err(err)?;
         let total: Vec<(f64, f64)> = self
-            .times
+            .power_times
             .iter()
             .zip(&self.powers)
             .map(|(&t, p)| (t, p.iter().sum()))
@@ -171,7 +191,8 @@ impl TrackingRecorder {
         b.margin(15);
         if text {
             b.caption(
-                "mechanical power τ·ω: robot total (black), per joint (colour, head purple)",
+                "servo power τ·ω, mean per 20 ms: robot total (black), per joint (colour, head \
+                 purple)",
                 ("sans-serif", 16),
             )
             .x_label_area_size(40)
@@ -189,7 +210,7 @@ impl TrackingRecorder {
         mesh.draw().map_err(err)?;
         for k in 0..self.joints.len() {
             let pts: Vec<(f64, f64)> = self
-                .times
+                .power_times
                 .iter()
                 .zip(&self.powers)
                 .map(|(&t, p)| (t, p[k]))
