@@ -427,6 +427,7 @@ pub fn build_with(scene: &LoadedScene, opts: &BuildOptions) -> Result<Setup> {
             rate_hz,
             timeout_s,
             latency_ticks,
+            link_wrenches,
         } => {
             let spec = ProcessSpec {
                 command: command.clone(),
@@ -435,6 +436,7 @@ pub fn build_with(scene: &LoadedScene, opts: &BuildOptions) -> Result<Setup> {
                 timeout: Duration::from_secs_f64(*timeout_s),
                 latency_ticks: *latency_ticks as usize,
                 log: opts.controller_log.clone(),
+                link_wrenches: *link_wrenches,
             };
             let hello = Hello {
                 kind: "hello",

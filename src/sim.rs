@@ -34,6 +34,8 @@ pub struct Simulation {
     motor_cmds: Vec<MotorCommand>,
     /// Per servo: physics steps per update of a digital servo (`None`: continuous).
     servo_every: Vec<Option<u64>>,
+    /// Per joint: its torque is applied explicitly this step (digital servo, torque target).
+    explicit: Vec<bool>,
     /// Wrenches handed to rapier: the medium's, the probe and digital servos' joint torques.
     applied: Vec<Wrench>,
     /// An extra force on one link (tests and probes).
@@ -116,6 +118,7 @@ impl Simulation {
             wrenches: vec![Wrench::ZERO; links],
             motor_cmds: vec![MotorCommand::default(); n],
             servo_every,
+            explicit: vec![false; n],
             applied: vec![Wrench::ZERO; links],
             probe: None,
             profile: StageSeconds::default(),
@@ -258,10 +261,13 @@ impl Simulation {
 
         if self.steps >= self.next_control_step {
             let com = self.com();
+            let v = self.momentum() / self.total_mass();
             let heading = self.heading();
             let st = &mut self.state;
             let input = ControlInput {
                 com: [com.x, com.y, com.z],
+                com_velocity: [v.x, v.y, v.z],
+                link_wrenches: &self.wrenches,
                 heading,
                 time,
                 positions: &st.positions,
@@ -278,6 +284,21 @@ impl Simulation {
             let t = st.targets[k];
             let servo = &mut self.servos[k];
             let (angle, velocity) = (st.positions[k], st.velocities[k]);
+            if let Some(tau) = t.torque {
+                // A torque target: the position loop is bypassed (its set point follows the
+                // joint), the torque–speed limit still applies, applied explicitly.
+                servo.command(angle, 0.0, self.dt);
+                st.commands[k] = ServoCommand {
+                    position: angle,
+                    velocity: 0.0,
+                };
+                let limit = servo.params.torque_limit(tau, velocity);
+                st.torques[k] = tau.clamp(-limit, limit);
+                self.motor_cmds[k] = MotorCommand::default();
+                self.explicit[k] = true;
+                continue;
+            }
+            self.explicit[k] = self.servo_every[k].is_some();
             match self.servo_every[k] {
                 None => {
                     // Continuous: rapier's implicit motor, its P set point moved so that the
@@ -339,13 +360,13 @@ impl Simulation {
         self.check_robot()
     }
 
-    /// Adds the held torques of digital servos to `applied` as joint actuation: an equal and
+    /// Adds the explicit torques (digital servos, torque targets) to `applied` as joint actuation: an equal and
     /// opposite couple about the joint's world axis on child and parent (a prismatic joint:
     /// equal and opposite forces along the axis at the child's centre of mass), so the
     /// robot's total force and moment are unchanged.
     fn add_joint_torques(&mut self) {
         for (k, j) in self.model.joints.iter().enumerate() {
-            if self.servo_every[k].is_none() {
+            if !self.explicit[k] {
                 continue;
             }
             let tau = self.state.torques[k];
@@ -396,7 +417,10 @@ pub fn control_every(rate_hz: Option<f64>, dt: f64) -> u64 {
 
 fn check_targets(targets: &[JointTarget], time: f64) -> Result<()> {
     for (k, t) in targets.iter().enumerate() {
-        if !(t.position.is_finite() && t.velocity.is_finite()) {
+        if !(t.position.is_finite()
+            && t.velocity.is_finite()
+            && t.torque.is_none_or(f64::is_finite))
+        {
             return Err(Error::run(format!(
                 "controller returned a non-finite target for joint {k} at t = {time:.6} s"
             )));

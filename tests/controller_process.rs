@@ -304,3 +304,60 @@ fn trajectory_missing_joints_are_named() {
     let e = sandswim::setup::build(&scene).err().unwrap().to_string();
     assert!(e.contains("j3, j4, j5, j6"), "{e}");
 }
+
+#[test]
+fn torque_targets_drive_the_joints_and_the_state_carries_com_velocity_and_link_wrenches() {
+    // A process that checks the optional state fields and replies with a constant torque:
+    // 1e-4 N·m per joint on links of ≈ 1e-5 kg·m² spins them to ≈ 0.4 rad/s in 0.05 s, far
+    // below the 7.5 rad/s no-load speed, so the torque–speed limit leaves it whole: the
+    // reported (= applied) torque is exactly 1e-4 N·m and the joints move. (0.01 N·m would
+    // reach the no-load speed within 10 ms and be cut by the curve.)
+    let dir = tempfile::tempdir().unwrap();
+    let script = dir.path().join("torque.py");
+    std::fs::write(
+        &script,
+        r#"import json, sys
+for line in sys.stdin:
+    m = json.loads(line)
+    if m["type"] == "hello":
+        n = len(m["joints"])
+        print(json.dumps({"type": "ready"}), flush=True)
+    elif m["type"] == "state":
+        w = m.get("link_wrenches")
+        ok = len(m["com_velocity_m_s"]) == 3 and w is not None and len(w["force_n"]) == n + 1
+        if not ok:
+            print(json.dumps({"type": "error", "message": "state lacks fields"}), flush=True)
+            continue
+        print(json.dumps({"type": "targets", "tick": m["tick"], "torque_n_m": [1e-4] * n}),
+              flush=True)
+    elif m["type"] == "bye":
+        break
+"#,
+    )
+    .unwrap();
+    let controller = format!(
+        "kind = \"process\"\ncommand = [\"python3\", {:?}]\nrate_hz = 1000\nlink_wrenches = true",
+        script.display().to_string()
+    );
+    let (r, out) = run(dir.path(), &scene_text(&controller, 0.05, 1000.0));
+    r.unwrap();
+    let (header, rows) = series(&out);
+    let last = rows.last().unwrap();
+    let mut torques = 0;
+    for (c, name) in header.iter().enumerate() {
+        if name.ends_with("_torque_n_m") {
+            torques += 1;
+            for row in &rows[1..] {
+                assert!((row[c] - 1e-4).abs() < 1e-12, "{name} = {}", row[c]);
+            }
+        }
+        if name.ends_with("_velocity_rad_s") {
+            assert!(
+                last[c].abs() > 1e-3,
+                "{name} = {}: the joint did not move",
+                last[c]
+            );
+        }
+    }
+    assert_eq!(torques, 6);
+}

@@ -53,6 +53,7 @@ fn drive(sim: &mut Simulation, velocity: f64, n: usize) -> Vec<(f64, f64, f64)> 
     sim.set_targets(&[JointTarget {
         position: 0.0,
         velocity,
+        torque: None,
     }])
     .unwrap();
     let mut raw = Vec::with_capacity(n + 1);

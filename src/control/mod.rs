@@ -19,7 +19,7 @@
 //!         Some(1000.0)
 //!     }
 //!     fn targets(&mut self, _: &ControlInput<'_>, out: &mut [JointTarget]) -> sandswim::Result<()> {
-//!         out.fill(JointTarget { position: self.0, velocity: 0.0 });
+//!         out.fill(JointTarget { position: self.0, ..Default::default() });
 //!         Ok(())
 //!     }
 //! }
@@ -61,15 +61,26 @@ pub struct ControlInput<'a> {
     pub torques: &'a [f64],
     /// Centre of mass of the robot (m, world frame).
     pub com: [f64; 3],
+    /// Velocity of the centre of mass (m/s, world frame).
+    pub com_velocity: [f64; 3],
+    /// The medium's wrench on each link in the last step (link order; world frame, torque
+    /// about the link's centre of mass); zero before the first step.
+    pub link_wrenches: &'a [crate::medium::Wrench],
     /// Heading of the root link's x axis in the horizontal plane (rad).
     pub heading: f64,
 }
 
-/// A joint target: position and feed-forward velocity.
+/// A joint target: position and feed-forward velocity, or a torque.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct JointTarget {
+    /// Set point (rad or m).
     pub position: f64,
+    /// Feed-forward velocity (rad/s or m/s).
     pub velocity: f64,
+    /// `Some(τ)`: drive the joint with this torque (N·m or N) instead of the position loop;
+    /// the servo's torque–speed limit still applies, and `position` should be the joint's
+    /// angle (it is what the outputs show as the target).
+    pub torque: Option<f64>,
 }
 
 /// A joint-level controller.

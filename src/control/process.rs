@@ -72,6 +72,8 @@ pub struct ProcessSpec {
     pub latency_ticks: usize,
     /// Where the process's stderr goes (`None`: inherited).
     pub log: Option<PathBuf>,
+    /// Send each link's medium wrench in every state message.
+    pub link_wrenches: bool,
 }
 
 /// A message from the process.
@@ -86,6 +88,8 @@ struct Reply {
     #[serde(default)]
     velocity_rad_s: Option<Vec<f64>>,
     #[serde(default)]
+    torque_n_m: Option<Vec<f64>>,
+    #[serde(default)]
     message: Option<String>,
 }
 
@@ -97,7 +101,18 @@ struct StateMsg<'a> {
     time_s: f64,
     joints: StateJoints<'a>,
     com_m: [f64; 3],
+    com_velocity_m_s: [f64; 3],
     heading_rad: f64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    link_wrenches: Option<LinkWrenches>,
+}
+
+/// Per link (model order), world frame: the medium's force (N) and torque about the link's
+/// centre of mass (N·m) in the last step.
+#[derive(Serialize)]
+struct LinkWrenches {
+    force_n: Vec<[f64; 3]>,
+    torque_n_m: Vec<[f64; 3]>,
 }
 
 #[derive(Serialize)]
@@ -119,6 +134,7 @@ pub struct ProcessController {
     rate_hz: Option<f64>,
     timeout: Duration,
     latency: usize,
+    link_wrenches: bool,
     started: bool,
     finished: bool,
     tick: u64,
@@ -201,6 +217,7 @@ impl ProcessController {
             rate_hz: spec.rate_hz,
             timeout: spec.timeout,
             latency: spec.latency_ticks,
+            link_wrenches: spec.link_wrenches,
             started: false,
             finished: false,
             tick: 0,
@@ -328,7 +345,7 @@ impl ProcessController {
     }
 
     /// Checks a targets reply and turns it into joint targets.
-    fn targets_of(&self, time: f64, line: &str) -> Result<Vec<JointTarget>> {
+    fn targets_of(&self, time: f64, line: &str, angles: &[f64]) -> Result<Vec<JointTarget>> {
         let r = self.parse(time, line)?;
         let bad = |what: String| Err(self.fail(time, &what, Some(line)));
         if r.kind != "targets" {
@@ -343,8 +360,38 @@ impl ProcessController {
             None => return bad("targets without \"tick\"".into()),
         }
         let n = self.hello.joints.len();
+        if let Some(tau) = r.torque_n_m {
+            if r.position_rad.is_some() || r.velocity_rad_s.is_some() {
+                return bad(
+                    "targets with both \"torque_n_m\" and position/velocity: give \
+                            position_rad (and optionally velocity_rad_s), or torque_n_m"
+                        .into(),
+                );
+            }
+            if tau.len() != n {
+                return bad(format!(
+                    "torque_n_m has {} values for {n} joints",
+                    tau.len()
+                ));
+            }
+            if let Some(k) = tau.iter().position(|t| !t.is_finite()) {
+                return bad(format!(
+                    "non-finite torque for joint {} ({})",
+                    self.hello.joints[k].name, tau[k]
+                ));
+            }
+            return Ok(tau
+                .into_iter()
+                .zip(angles)
+                .map(|(t, &position)| JointTarget {
+                    position,
+                    velocity: 0.0,
+                    torque: Some(t),
+                })
+                .collect());
+        }
         let Some(pos) = r.position_rad else {
-            return bad("targets without \"position_rad\"".into());
+            return bad("targets without \"position_rad\" (or \"torque_n_m\")".into());
         };
         if pos.len() != n {
             return bad(format!(
@@ -378,7 +425,11 @@ impl ProcessController {
         Ok(pos
             .into_iter()
             .zip(vel)
-            .map(|(position, velocity)| JointTarget { position, velocity })
+            .map(|(position, velocity)| JointTarget {
+                position,
+                velocity,
+                torque: None,
+            })
             .collect())
     }
 }
@@ -402,6 +453,7 @@ impl Controller for ProcessController {
                 .map(|&position| JointTarget {
                     position,
                     velocity: 0.0,
+                    torque: None,
                 })
                 .collect();
             self.handshake(time)?;
@@ -416,12 +468,25 @@ impl Controller for ProcessController {
                 torque_n_m: input.torques,
             },
             com_m: input.com,
+            com_velocity_m_s: input.com_velocity,
             heading_rad: input.heading,
+            link_wrenches: self.link_wrenches.then(|| LinkWrenches {
+                force_n: input
+                    .link_wrenches
+                    .iter()
+                    .map(|w| w.force.to_array())
+                    .collect(),
+                torque_n_m: input
+                    .link_wrenches
+                    .iter()
+                    .map(|w| w.torque.to_array())
+                    .collect(),
+            }),
         };
         let line = serde_json::to_string(&msg).map_err(|e| Error::run(e.to_string()))?;
         self.send(time, &line)?;
         let reply = self.receive(time, &format!("targets for tick {}", self.tick))?;
-        let t = self.targets_of(time, &reply)?;
+        let t = self.targets_of(time, &reply, input.positions)?;
         self.queue.push_back(t);
         let apply = if self.queue.len() > self.latency {
             self.queue.pop_front()

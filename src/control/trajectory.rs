@@ -121,6 +121,7 @@ impl Trajectory {
                 *o = JointTarget {
                     position: v,
                     velocity: 0.0,
+                    torque: None,
                 };
             }
         };
@@ -142,6 +143,7 @@ impl Trajectory {
                     *o = JointTarget {
                         position: va + (vb - va) * s,
                         velocity: (vb - va) / h,
+                        torque: None,
                     };
                 }
             }

@@ -164,6 +164,9 @@ pub enum ControllerSection {
         /// Targets computed from tick K apply at tick K + latency_ticks.
         #[serde(default)]
         latency_ticks: u64,
+        /// Send each link's medium wrench (force, torque) in every state message.
+        #[serde(default)]
+        link_wrenches: bool,
     },
     /// Playback of joint targets from a CSV file (`control::trajectory`).
     Trajectory {

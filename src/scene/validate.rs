@@ -121,6 +121,7 @@ pub fn validate(scene: &Scene, source: &str) -> Result<()> {
             rate_hz,
             timeout_s,
             latency_ticks,
+            ..
         } => {
             if command.is_empty() || command[0].is_empty() {
                 return Err(c.fail(

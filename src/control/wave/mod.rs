@@ -58,6 +58,7 @@ impl TravelingWave {
         JointTarget {
             position: r * a * phase.sin(),
             velocity: dr * a * phase.sin() + r * a * w * phase.cos(),
+            torque: None,
         }
     }
 }
