@@ -219,3 +219,19 @@ fn a_digital_servo_tracks_when_its_loop_is_fast_enough_and_chatters_when_not() {
         "{w_slow:?}"
     );
 }
+
+#[test]
+fn bad_servo_values_are_refused_naming_the_field() {
+    for (set, field) in [
+        ("servo.rate_hz=0", "servo.rate_hz = 0"),
+        ("servo.resolution_rad=-0.1", "servo.resolution_rad = -0.1"),
+        ("servo.joints.j2.rate_hz=-5", "servo.joints.j2.rate_hz = -5"),
+        ("servo.torque_speed_curve=3", "torque_speed_curve"),
+    ] {
+        let err = LoadedScene::from_str(VACUUM, "bad-servo", None, &[set.to_string()])
+            .err()
+            .unwrap_or_else(|| panic!("{set} accepted"))
+            .to_string();
+        assert!(err.contains(field), "{set}: {err}");
+    }
+}
