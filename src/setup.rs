@@ -105,6 +105,15 @@ fn servo_params(model: &RobotModel, scene: &LoadedScene) -> Result<Vec<Servo>> {
                 if let Some(v) = o.deadband_rad {
                     p.deadband = v;
                 }
+                if let Some(v) = o.torque_speed_curve {
+                    p.torque_speed_curve = v;
+                }
+                if let Some(v) = o.resolution_rad {
+                    p.resolution = v;
+                }
+                if let Some(v) = o.rate_hz {
+                    p.rate_hz = Some(v);
+                }
             };
             apply(&mut p, &sec.all());
             if let Some(o) = sec.joints.get(&j.name) {
@@ -113,6 +122,41 @@ fn servo_params(model: &RobotModel, scene: &LoadedScene) -> Result<Vec<Servo>> {
             Servo::new(p)
         })
         .collect())
+}
+
+/// Warnings for digital servos (`servo.rate_hz`) whose explicit loop is likely unstable.
+/// With the torque held over the update period T, a joint of effective inertia I needs
+/// kd·T/I < 2 and kp·T²/I < 4; I is estimated as half the smaller moment of inertia of the
+/// two links about their centres of mass along the axis (two free links pinned together have
+/// about that). The torque limit bounds the instability: the joint chatters at ±limit.
+pub fn digital_servo_warnings(model: &RobotModel, servos: &[Servo], dt: f64) -> Vec<String> {
+    let mut out = Vec::new();
+    for (j, s) in model.joints.iter().zip(servos) {
+        let Some(hz) = s.params.rate_hz else { continue };
+        if j.kind == crate::robot::JointKind::Prismatic {
+            continue;
+        }
+        let (parent, child) = (&model.links[j.parent], &model.links[j.child]);
+        // The axis in the parent's frame for the parent, in the child's (= joint) frame for
+        // the child.
+        let ap = j.origin.rotation * j.axis;
+        let inertia = 0.5 * (ap.dot(parent.inertia * ap)).min(j.axis.dot(child.inertia * j.axis));
+        let period = crate::sim::control_every(Some(hz), dt) as f64 * dt;
+        let (p, d) = (
+            s.params.kp * period * period / inertia,
+            s.params.kd * period / inertia,
+        );
+        if d > 2.0 || p > 4.0 {
+            out.push(format!(
+                "servo.rate_hz = {hz} on joint '{}': the explicit loop (kp = {}, kd = {}, \
+                 torque held {period:e} s) is likely unstable: kd·T/I = {d:.2} (needs < 2), \
+                 kp·T²/I = {p:.2} (needs < 4), I ≈ {inertia:.2e} kg·m²; lower the gains or \
+                 raise the rate",
+                j.name, s.params.kp, s.params.kd
+            ));
+        }
+    }
+    out
 }
 
 fn unknown_joint(scene: &LoadedScene, field: &str, name: &str, model: &RobotModel) -> Error {
@@ -506,6 +550,7 @@ pub fn build_with(scene: &LoadedScene, opts: &BuildOptions) -> Result<Setup> {
             rate_hz,
             timeout_s,
             latency_ticks,
+            link_wrenches,
         } => {
             let spec = ProcessSpec {
                 command: command.clone(),
@@ -514,6 +559,7 @@ pub fn build_with(scene: &LoadedScene, opts: &BuildOptions) -> Result<Setup> {
                 timeout: Duration::from_secs_f64(*timeout_s),
                 latency_ticks: *latency_ticks as usize,
                 log: opts.controller_log.clone(),
+                link_wrenches: *link_wrenches,
             };
             let hello = Hello {
                 kind: "hello",
@@ -553,6 +599,10 @@ pub fn build_with(scene: &LoadedScene, opts: &BuildOptions) -> Result<Setup> {
         for w in &warnings {
             eprintln!("warning: {w}");
         }
+    }
+    for w in digital_servo_warnings(&model, &servos, s.time.dt_s) {
+        eprintln!("warning: {w}");
+        warnings.push(w);
     }
     let medium = medium(scene, bed.as_ref(), &robot)?;
     if let (Some(bed), MediumSection::Dem { threads, .. }) = (bed.as_ref(), &s.medium) {

@@ -8,6 +8,7 @@
 //! the study's CSV). Points with a non-positive or non-finite coordinate cannot sit on log axes
 //! and are left out (the CSV keeps them). A plotting error only warns.
 
+use super::plots::guarded;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::ops::Range;
@@ -49,25 +50,17 @@ pub struct Chart {
 /// Writes `<stem>.svg` and `<stem>.png` into `out_dir` (warns on failure).
 pub fn loglog(chart: &Chart, out_dir: &Path, stem: &str) {
     let svg = out_dir.join(format!("{stem}.svg"));
-    guarded(&svg, || {
-        let root = SVGBackend::new(&svg, SIZE).into_drawing_area();
+    guarded(&svg, |tmp| {
+        let root = SVGBackend::new(tmp, SIZE).into_drawing_area();
         draw(&root, chart, true)?;
         root.present().map_err(|e| e.to_string())
     });
     let png = out_dir.join(format!("{stem}.png"));
-    guarded(&png, || {
-        let root = BitMapBackend::new(&png, SIZE).into_drawing_area();
+    guarded(&png, |tmp| {
+        let root = BitMapBackend::new(tmp, SIZE).into_drawing_area();
         draw(&root, chart, false)?;
         root.present().map_err(|e| e.to_string())
     });
-}
-
-fn guarded(path: &Path, f: impl FnOnce() -> Result<(), String>) {
-    match std::panic::catch_unwind(std::panic::AssertUnwindSafe(f)) {
-        Ok(Ok(())) => {}
-        Ok(Err(e)) => eprintln!("warning: could not draw {}: {e}", path.display()),
-        Err(_) => eprintln!("warning: drawing {} panicked; skipped", path.display()),
-    }
 }
 
 fn plottable(p: &Point) -> bool {

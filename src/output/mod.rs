@@ -1,7 +1,8 @@
 //! What a run writes: `summary.json` (atomically replaced, valid at every instant),
 //! `timeseries.csv` (whole rows, one write each, so a crash leaves a valid prefix), the
-//! midline top view (`midline.svg`/`.png`, drawn at the end into a temporary file renamed when
-//! complete; a plotting error only warns) and frames (each file atomic). Every other file
+//! midline top view (`midline.svg`/`.png`), the joint tracking and power plots
+//! (`tracking.svg`/`.png`, `power.svg`/`.png`), drawn at the end into temporary files renamed
+//! when complete (a plotting error only warns), and frames (each file atomic). Every other file
 //! sandswim writes (bed files, sweep tables) goes through [`write_atomic`] too.
 
 pub mod charts;
@@ -10,6 +11,7 @@ pub mod midline;
 pub mod plots;
 pub mod summary;
 pub mod timeseries;
+pub mod tracking;
 pub mod vtk_robot;
 
 use crate::error::{Error, Result};
