@@ -40,6 +40,10 @@ pub fn elastic_gas(dt: Option<f64>, speed: f64) -> Result<DemWorld> {
     cfg.contact.mu_pp = 0.0;
     cfg.contact.mu_wall = 0.0;
     cfg.dt = dt;
+    // The box has an open top (the container has no lid), so in zero gravity grains that
+    // bounce upwards fly off for good; free flight conserves energy, and the study measures
+    // the integrator, so the domain's ceiling check is lifted.
+    cfg.watchdog.ceiling_heights = f64::INFINITY;
     let mut rng = SplitMix64::new(3);
     let mut states = Vec::new();
     for i in 0..6 {
