@@ -29,6 +29,40 @@ pub fn checked_body(b: &[u8]) -> Option<&[u8]> {
     (fnv1a(&b[..end]) == stored).then_some(&b[..end])
 }
 
+/// Little-endian appenders, the writing side of [`Reader`].
+pub trait Writer {
+    fn put_u8(&mut self, v: u8);
+    fn put_u32(&mut self, v: u32);
+    fn put_u64(&mut self, v: u64);
+    fn put_f64(&mut self, v: f64);
+    /// A length (u64) and the bytes; read back with [`Reader::bytes`].
+    fn put_bytes(&mut self, b: &[u8]);
+    fn put_vec3(&mut self, v: [f64; 3]) {
+        for x in v {
+            self.put_f64(x);
+        }
+    }
+}
+
+impl Writer for Vec<u8> {
+    fn put_u8(&mut self, v: u8) {
+        self.push(v);
+    }
+    fn put_u32(&mut self, v: u32) {
+        self.extend_from_slice(&v.to_le_bytes());
+    }
+    fn put_u64(&mut self, v: u64) {
+        self.extend_from_slice(&v.to_le_bytes());
+    }
+    fn put_f64(&mut self, v: f64) {
+        self.extend_from_slice(&v.to_le_bytes());
+    }
+    fn put_bytes(&mut self, b: &[u8]) {
+        self.put_u64(b.len() as u64);
+        self.extend_from_slice(b);
+    }
+}
+
 /// A cursor over little-endian bytes; every method returns `None` past the end.
 pub struct Reader<'a> {
     b: &'a [u8],
@@ -56,6 +90,17 @@ impl<'a> Reader<'a> {
     }
     pub fn f64(&mut self) -> Option<f64> {
         Some(f64::from_le_bytes(self.take(8)?.try_into().ok()?))
+    }
+    pub fn u8(&mut self) -> Option<u8> {
+        Some(self.take(1)?[0])
+    }
+    /// Bytes written by [`Writer::put_bytes`].
+    pub fn bytes(&mut self) -> Option<&'a [u8]> {
+        let n = self.count(1)?;
+        self.take(n)
+    }
+    pub fn vec3(&mut self) -> Option<[f64; 3]> {
+        Some([self.f64()?, self.f64()?, self.f64()?])
     }
     /// A count of records of `record_bytes` each, read as a u64, accepted only if that many
     /// records fit in the bytes left (so `Vec::with_capacity(count)` is bounded by the file).

@@ -9,6 +9,7 @@ pub mod robot;
 
 pub use error::{Error, Result};
 pub mod bench;
+pub mod checkpoint;
 pub mod binio;
 pub mod control;
 pub mod coupling;

@@ -33,6 +33,17 @@ enum Command {
         /// Output directory (default: out/<scene name>).
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Write DIR/checkpoint.bin every T simulated seconds (see `sandswim resume`).
+        #[arg(long, value_name = "T")]
+        checkpoint_every: Option<f64>,
+    },
+    /// Continue a run from DIR/checkpoint.bin (bit-identical to the uninterrupted run).
+    Resume {
+        /// The run's output directory.
+        dir: PathBuf,
+        /// Checkpoint interval from here on (default: the checkpointed run's).
+        #[arg(long, value_name = "T")]
+        checkpoint_every: Option<f64>,
     },
     /// Validate a robot file and print its links, joints, limits, mass and length.
     Check {
@@ -120,7 +131,26 @@ fn main() -> ExitCode {
 
 fn dispatch(cmd: Command) -> sandswim::Result<()> {
     match cmd {
-        Command::Run { scene, set, out } => run(scene, set, out),
+        Command::Run {
+            scene,
+            set,
+            out,
+            checkpoint_every,
+        } => run(scene, set, out, checkpoint_every),
+        Command::Resume {
+            dir,
+            checkpoint_every,
+        } => {
+            let opts = sandswim::run::RunOptions {
+                progress: std::io::stderr().is_terminal(),
+                interrupt: Some(interrupt_flag()),
+                checkpoint_every_s: checkpoint_every,
+            };
+            eprintln!("sandswim: resuming the run in {}", dir.display());
+            let summary = sandswim::run::resume(&dir, &opts)?;
+            report(&summary, &dir);
+            Ok(())
+        }
         Command::Check { robot } => {
             let model = sandswim::robot::urdf::load(&robot)?;
             print!("{}", sandswim::robot::describe::describe(&model));
@@ -223,7 +253,12 @@ fn sweep(a: SweepArgs) -> sandswim::Result<()> {
     Ok(())
 }
 
-fn run(scene: Option<PathBuf>, set: Vec<String>, out: Option<PathBuf>) -> sandswim::Result<()> {
+fn run(
+    scene: Option<PathBuf>,
+    set: Vec<String>,
+    out: Option<PathBuf>,
+    checkpoint_every: Option<f64>,
+) -> sandswim::Result<()> {
     let loaded = match &scene {
         Some(p) => LoadedScene::from_file(p, &set)?,
         None => LoadedScene::builtin_default(&set)?,
@@ -232,6 +267,7 @@ fn run(scene: Option<PathBuf>, set: Vec<String>, out: Option<PathBuf>) -> sandsw
     let opts = sandswim::run::RunOptions {
         progress: std::io::stderr().is_terminal(),
         interrupt: Some(interrupt_flag()),
+        checkpoint_every_s: checkpoint_every,
     };
     eprintln!(
         "sandswim: running {} ({}), outputs in {}",
@@ -240,6 +276,11 @@ fn run(scene: Option<PathBuf>, set: Vec<String>, out: Option<PathBuf>) -> sandsw
         out_dir.display()
     );
     let summary = sandswim::run::run_scene(&loaded, &out_dir, &opts)?;
+    report(&summary, &out_dir);
+    Ok(())
+}
+
+fn report(summary: &sandswim::output::summary::Summary, out_dir: &std::path::Path) {
     let fmt = |v: Option<f64>| v.map_or("n/a".to_string(), |x| format!("{x:.4}"));
     println!(
         "done: {:.3} s simulated in {:.1} s wall ({} steps)\n  forward speed {} m/s, \
@@ -257,5 +298,4 @@ fn run(scene: Option<PathBuf>, set: Vec<String>, out: Option<PathBuf>) -> sandsw
             .map_or("n/a".into(), |x| format!("{x:.2e}")),
         out_dir.join("summary.json").display()
     );
-    Ok(())
 }

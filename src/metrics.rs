@@ -109,6 +109,56 @@ impl Metrics {
         self.power_n += 1;
     }
 
+    /// The accumulators, for a checkpoint (the gait and heading come from the scene).
+    pub fn save_state(&self, w: &mut Vec<u8>) {
+        use crate::binio::Writer;
+        let v = |x: Vector| [x.x, x.y, x.z];
+        w.put_u8(self.start_com.is_some() as u8);
+        w.put_vec3(v(self.start_com.unwrap_or(Vector::ZERO)));
+        w.put_vec3(v(self.last_com));
+        w.put_u64(self.boundaries.len() as u64);
+        for &(t, c) in &self.boundaries {
+            w.put_f64(t);
+            w.put_vec3(v(c));
+        }
+        for x in [
+            self.next_boundary,
+            self.tracking_sq,
+            self.torque_abs_sum,
+            self.power_sum,
+        ] {
+            w.put_f64(x);
+        }
+        w.put_u64(self.tracking_n);
+        w.put_u64(self.power_n);
+    }
+
+    /// Restores [`save_state`](Self::save_state)'s accumulators; `None` if truncated.
+    pub fn restore_state(&mut self, r: &mut crate::binio::Reader<'_>) -> Option<()> {
+        let v = |a: [f64; 3]| Vector::new(a[0], a[1], a[2]);
+        let has = r.u8()?;
+        let start = v(r.vec3()?);
+        self.start_com = match has {
+            0 => None,
+            1 => Some(start),
+            _ => return None,
+        };
+        self.last_com = v(r.vec3()?);
+        let n = r.count(32)?;
+        self.boundaries = Vec::with_capacity(n);
+        for _ in 0..n {
+            let t = r.f64()?;
+            self.boundaries.push((t, v(r.vec3()?)));
+        }
+        self.next_boundary = r.f64()?;
+        self.tracking_sq = r.f64()?;
+        self.torque_abs_sum = r.f64()?;
+        self.power_sum = r.f64()?;
+        self.tracking_n = r.u64()?;
+        self.power_n = r.u64()?;
+        Some(())
+    }
+
     /// The numbers so far.
     pub fn report(&self, body_length_m: f64) -> MetricsReport {
         let start = self.start_com.unwrap_or(self.last_com);

@@ -2,6 +2,7 @@
 //! Whatever happens (success, instability, Ctrl-C), `summary.json` and `timeseries.csv` in the
 //! output directory are valid files; `completed` says whether the run reached its end.
 
+use crate::checkpoint::{self, Checkpoint};
 use crate::error::{Error, Result};
 use crate::metrics::Metrics;
 use crate::output::frames::FrameWriter;
@@ -23,6 +24,9 @@ pub struct RunOptions {
     pub progress: bool,
     /// Set by a Ctrl-C handler: the run stops at the next step and says so.
     pub interrupt: Option<Arc<AtomicBool>>,
+    /// Write `DIR/checkpoint.bin` every this many simulated seconds (rounded to whole steps;
+    /// see `crate::checkpoint`). A resume without it keeps the checkpointed run's interval.
+    pub checkpoint_every_s: Option<f64>,
 }
 
 /// Seconds of wall time between refreshes of summary.json during a run.
@@ -31,6 +35,24 @@ const SUMMARY_REFRESH_S: f64 = 10.0;
 /// Runs `scene`, writing outputs into `out_dir`. Returns the summary; a failed run returns its
 /// error after writing the summary with `completed: false` and the error text.
 pub fn run_scene(scene: &LoadedScene, out_dir: &Path, opts: &RunOptions) -> Result<Summary> {
+    run_from(scene, out_dir, opts, None)
+}
+
+/// Continues the run whose checkpoint is `out_dir/checkpoint.bin`, with the scene and overrides
+/// recorded in it, appending to its outputs; the result is the uninterrupted run's, bit for bit.
+pub fn resume(out_dir: &Path, opts: &RunOptions) -> Result<Summary> {
+    let path = out_dir.join(checkpoint::FILE_NAME);
+    let ck = Checkpoint::read(&path)?;
+    let scene = ck.scene()?;
+    run_from(&scene, out_dir, opts, Some(ck))
+}
+
+fn run_from(
+    scene: &LoadedScene,
+    out_dir: &Path,
+    opts: &RunOptions,
+    resumed: Option<Checkpoint>,
+) -> Result<Summary> {
     std::fs::create_dir_all(out_dir).map_err(|e| Error::io(out_dir, e))?;
     let Setup {
         mut sim,
@@ -73,23 +95,124 @@ pub fn run_scene(scene: &LoadedScene, out_dir: &Path, opts: &RunOptions) -> Resu
     };
     write_summary(&summary)?;
 
-    let mut series = TimeSeries::create(&out_dir.join("timeseries.csv"), &sim)?;
+    if let Some(ck) = &resumed {
+        if ck.robot_hash != summary.robot_hash || ck.bed_hash != summary.bed_hash {
+            return Err(Error::input(format!(
+                "resume {}: the robot or bed file changed since the checkpoint (robot hash {} \
+                 then, {} now; bed hash {:?} then, {:?} now)",
+                out_dir.display(),
+                ck.robot_hash,
+                summary.robot_hash,
+                ck.bed_hash,
+                summary.bed_hash
+            )));
+        }
+    }
     let mut metrics = Metrics::new(gait, s.robot.heading_deg.to_radians());
     let total_steps = (s.time.duration_s / s.time.dt_s).round() as u64;
     let sample_every = ((1.0 / (s.output.sample_hz * s.time.dt_s)).round() as u64).max(1);
+    let every_s = opts
+        .checkpoint_every_s
+        .or(resumed.as_ref().map(|c| c.every_s))
+        .unwrap_or(0.0);
+    if !(every_s >= 0.0 && every_s.is_finite()) {
+        return Err(Error::input(format!(
+            "--checkpoint-every {every_s}: give a positive number of simulated seconds"
+        )));
+    }
+    let ckpt_every = if every_s > 0.0 {
+        ((every_s / s.time.dt_s).round() as u64).max(1)
+    } else {
+        0
+    };
+    if ckpt_every > 0 {
+        if let Err(e) = sim.save_state() {
+            return Err(Error::input(format!("--checkpoint-every: {e}")));
+        }
+    }
     let bar = crate::progress::Bar::new(opts.progress, s.time.duration_s);
 
     let start = Instant::now();
     let mut last_refresh = 0.0;
-    metrics.record_com(sim.time(), sim.com());
     let mut midline = MidlineRecorder::new(sim.dt());
-    midline.maybe_record(&sim);
     let mut frames = if s.output.frames_hz > 0.0 {
-        let mut f = FrameWriter::new(out_dir, s.output.frames_hz, sim.dt())?;
-        f.maybe_write(&sim)?;
-        Some(f)
+        Some(FrameWriter::new(out_dir, s.output.frames_hz, sim.dt())?)
     } else {
         None
+    };
+    let series_path = out_dir.join("timeseries.csv");
+    let (mut series, wall_before) = match &resumed {
+        None => {
+            let series = TimeSeries::create(&series_path, &sim)?;
+            metrics.record_com(sim.time(), sim.com());
+            midline.maybe_record(&sim);
+            if let Some(f) = frames.as_mut() {
+                f.maybe_write(&sim)?;
+            }
+            (series, 0.0)
+        }
+        Some(ck) => {
+            let bad = |what: &str| {
+                Error::input(format!("checkpoint in {}: {what}", out_dir.display()))
+            };
+            sim.restore_state(&ck.sim)?;
+            metrics
+                .restore_state(&mut crate::binio::Reader::new(&ck.metrics))
+                .ok_or_else(|| bad("metrics truncated"))?;
+            midline
+                .restore_state(
+                    &mut crate::binio::Reader::new(&ck.midline),
+                    sim.links().len(),
+                )
+                .ok_or_else(|| bad("midline truncated"))?;
+            match (frames.as_mut(), &ck.frames) {
+                (Some(f), Some(b)) => f
+                    .restore_state(&mut crate::binio::Reader::new(b))
+                    .ok_or_else(|| bad("frames truncated"))?,
+                (None, None) => {}
+                _ => return Err(bad("frames on in one of scene and checkpoint only")),
+            }
+            (TimeSeries::resume(&series_path, ck.timeseries_len)?, ck.wall_s)
+        }
+    };
+    let (robot_hash, bed_hash) = (summary.robot_hash.clone(), summary.bed_hash.clone());
+    let write_checkpoint = |sim: &crate::sim::Simulation,
+                            series: &TimeSeries,
+                            metrics: &Metrics,
+                            midline: &MidlineRecorder,
+                            frames: &Option<FrameWriter>|
+     -> Result<()> {
+        series.sync()?;
+        let mut m = Vec::new();
+        metrics.save_state(&mut m);
+        let mut ml = Vec::new();
+        midline.save_state(&mut ml);
+        let fr = frames.as_ref().map(|f| {
+            let mut b = Vec::new();
+            f.save_state(&mut b);
+            b
+        });
+        let ck = Checkpoint {
+            sandswim_version: env!("CARGO_PKG_VERSION").into(),
+            source: scene.source.clone(),
+            base_dir: scene
+                .base_dir
+                .as_ref()
+                .map(|p| p.to_string_lossy().into_owned()),
+            text: scene.text.clone(),
+            overrides: scene.overrides.clone(),
+            robot_hash: robot_hash.clone(),
+            bed_hash: bed_hash.clone(),
+            steps: sim.steps(),
+            every_s,
+            wall_s: wall_before + start.elapsed().as_secs_f64(),
+            timeseries_len: series.len(),
+            metrics: m,
+            midline: ml,
+            frames: fr,
+            sim: sim.save_state()?,
+        };
+        ck.write(&out_dir.join(checkpoint::FILE_NAME))
     };
     let mut result: Result<()> = Ok(());
     while sim.steps() < total_steps {
@@ -98,6 +221,9 @@ pub fn run_scene(scene: &LoadedScene, out_dir: &Path, opts: &RunOptions) -> Resu
             .as_ref()
             .is_some_and(|f| f.load(Ordering::Relaxed))
         {
+            if let Err(e) = write_checkpoint(&sim, &series, &metrics, &midline, &frames) {
+                eprintln!("sandswim: interrupted; no checkpoint written: {e}");
+            }
             result = Err(Error::Interrupted);
             break;
         }
@@ -121,13 +247,16 @@ pub fn run_scene(scene: &LoadedScene, out_dir: &Path, opts: &RunOptions) -> Resu
             let wall = start.elapsed().as_secs_f64();
             if wall - last_refresh > SUMMARY_REFRESH_S {
                 last_refresh = wall;
-                fill(&mut summary, &sim, &metrics, wall, body_length_m);
+                fill(&mut summary, &sim, &metrics, wall_before + wall, body_length_m);
                 write_summary(&summary)?;
             }
         }
+        if ckpt_every > 0 && sim.steps() % ckpt_every == 0 && sim.steps() < total_steps {
+            write_checkpoint(&sim, &series, &metrics, &midline, &frames)?;
+        }
     }
     bar.finish();
-    let wall = start.elapsed().as_secs_f64();
+    let wall = wall_before + start.elapsed().as_secs_f64();
     fill(&mut summary, &sim, &metrics, wall, body_length_m);
     summary.completed = result.is_ok();
     summary.error = result.as_ref().err().map(|e| e.to_string());

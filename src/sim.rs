@@ -212,6 +212,147 @@ impl Simulation {
         self.controller.finish()
     }
 
+    /// The simulation's dynamic state for a checkpoint (see `crate::checkpoint`): step counter,
+    /// the joint arrays of the last step (targets are held between controller ticks), stage
+    /// timers, servo set points, rapier's state and the medium's. Refused for a controller
+    /// that cannot be checkpointed (an external process).
+    pub fn save_state(&self) -> Result<Vec<u8>> {
+        self.save_state_with(true)
+    }
+
+    /// [`save_state`](Self::save_state) with the wall-time counters (stage timers) written as
+    /// 0: two runs in the same state give the same bytes (for comparing runs bit for bit).
+    pub fn dynamic_state(&self) -> Result<Vec<u8>> {
+        self.save_state_with(false)
+    }
+
+    fn save_state_with(&self, timers: bool) -> Result<Vec<u8>> {
+        use crate::binio::Writer;
+        if let Some(why) = self.controller.checkpoint_refusal() {
+            return Err(Error::input(why));
+        }
+        let mut w = Vec::new();
+        w.put_u64(self.steps);
+        w.put_u64(self.next_control_step);
+        w.put_u64(self.control_every);
+        let st = &self.state;
+        w.put_u64(self.servos.len() as u64);
+        for k in 0..self.servos.len() {
+            let (t, c) = (st.targets[k], st.commands[k]);
+            for x in [
+                t.position,
+                t.velocity,
+                c.position,
+                c.velocity,
+                st.positions[k],
+                st.velocities[k],
+                st.torques[k],
+            ] {
+                w.put_f64(x);
+            }
+            match self.servos[k].set_point() {
+                Some(x) => {
+                    w.put_u8(1);
+                    w.put_f64(x);
+                }
+                None => {
+                    w.put_u8(0);
+                    w.put_f64(0.0);
+                }
+            }
+        }
+        let p = self.profile;
+        for x in [p.control, p.medium_wrenches, p.robot, p.medium_advance] {
+            w.put_f64(if timers { x } else { 0.0 });
+        }
+        w.put_bytes(&self.robot.save_state()?);
+        let mut m = Vec::new();
+        self.medium.save_state(&mut m, timers);
+        w.put_bytes(&m);
+        Ok(w)
+    }
+
+    /// Restores [`save_state`](Self::save_state)'s bytes into a simulation built from the
+    /// same scene.
+    pub fn restore_state(&mut self, b: &[u8]) -> Result<()> {
+        use crate::binio::Reader;
+        let bad = |what: &str| Error::input(format!("checkpoint: simulation state: {what}"));
+        let mut r = Reader::new(b);
+        let t = || bad("truncated");
+        let steps = r.u64().ok_or_else(t)?;
+        let next_control_step = r.u64().ok_or_else(t)?;
+        let control_every = r.u64().ok_or_else(t)?;
+        if control_every != self.control_every {
+            return Err(bad(&format!(
+                "control every {control_every} steps, the scene's controller every {}",
+                self.control_every
+            )));
+        }
+        let n = r.count(8 * 8 + 1).ok_or_else(t)?;
+        if n != self.servos.len() {
+            return Err(bad(&format!(
+                "{n} joints, the scene's robot has {}",
+                self.servos.len()
+            )));
+        }
+        let mut rows = Vec::with_capacity(n);
+        for _ in 0..n {
+            let mut a = [0.0; 7];
+            for x in a.iter_mut() {
+                *x = r.f64().ok_or_else(t)?;
+            }
+            let has = r.u8().ok_or_else(t)?;
+            let sp = r.f64().ok_or_else(t)?;
+            let sp = match has {
+                0 => None,
+                1 => Some(sp),
+                _ => return Err(bad("set point flag not 0 or 1")),
+            };
+            rows.push((a, sp));
+        }
+        let mut prof = [0.0; 4];
+        for x in prof.iter_mut() {
+            *x = r.f64().ok_or_else(t)?;
+        }
+        let robot = r.bytes().ok_or_else(t)?;
+        let medium = r.bytes().ok_or_else(t)?;
+        if r.left() != 0 {
+            return Err(bad("trailing bytes"));
+        }
+        self.robot.restore_state(robot)?;
+        let mut mr = Reader::new(medium);
+        self.medium.restore_state(&mut mr)?;
+        if mr.left() != 0 {
+            return Err(bad("trailing bytes after the medium's state"));
+        }
+        self.steps = steps;
+        self.next_control_step = next_control_step;
+        let st = &mut self.state;
+        for (k, (a, sp)) in rows.into_iter().enumerate() {
+            st.targets[k] = JointTarget {
+                position: a[0],
+                velocity: a[1],
+            };
+            st.commands[k] = ServoCommand {
+                position: a[2],
+                velocity: a[3],
+            };
+            st.positions[k] = a[4];
+            st.velocities[k] = a[5];
+            st.torques[k] = a[6];
+            self.servos[k].set_set_point(sp);
+        }
+        let [control, medium_wrenches, robot_s, medium_advance] = prof;
+        self.profile = StageSeconds {
+            control,
+            medium_wrenches,
+            robot: robot_s,
+            medium_advance,
+        };
+        self.robot.read_link_states(&mut self.links);
+        Ok(())
+    }
+
     /// Advances by one dt.
     pub fn step(&mut self) -> Result<()> {
         let t0 = Instant::now();

@@ -85,6 +85,12 @@ pub trait Controller: Send {
     /// Writes one target per joint into `out`.
     fn targets(&mut self, input: &ControlInput<'_>, out: &mut [JointTarget]) -> Result<()>;
 
+    /// Why this controller's state cannot go into a checkpoint (None: it can; the built-in
+    /// controllers are functions of time and joint state, so there is nothing to save).
+    fn checkpoint_refusal(&self) -> Option<String> {
+        None
+    }
+
     /// Called once when the run ends normally (the process controller says `bye`).
     fn finish(&mut self) -> Result<()> {
         Ok(())

@@ -388,6 +388,14 @@ impl Controller for ProcessController {
         "process"
     }
 
+    fn checkpoint_refusal(&self) -> Option<String> {
+        Some(
+            "an external controller process (controller.kind = \"process\") cannot be \
+             checkpointed: its internal state lives in another program"
+                .into(),
+        )
+    }
+
     fn rate_hz(&self) -> Option<f64> {
         self.rate_hz
     }

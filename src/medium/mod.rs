@@ -110,6 +110,17 @@ pub trait Medium: Send {
         Vec::new()
     }
 
+    /// Appends the medium's dynamic state to a checkpoint (nothing for stateless media: vacuum,
+    /// floor and RFT compute each step's wrenches from the link states alone); wall-time
+    /// counters are written as 0 unless `timers`.
+    fn save_state(&self, _w: &mut Vec<u8>, _timers: bool) {}
+
+    /// Restores what [`save_state`](Self::save_state) wrote, into a medium built from the
+    /// same scene.
+    fn restore_state(&mut self, _r: &mut crate::binio::Reader<'_>) -> Result<()> {
+        Ok(())
+    }
+
     /// The medium's particles as one VTK PolyData document, for frames (None: nothing to show).
     fn particle_frame(&self) -> Option<String> {
         None

@@ -33,6 +33,30 @@ impl FrameWriter {
         })
     }
 
+    /// Frames written so far (their times) and whether particle frames are among them, for a
+    /// checkpoint.
+    pub fn save_state(&self, w: &mut Vec<u8>) {
+        use crate::binio::Writer;
+        w.put_u8(self.particles as u8);
+        w.put_u64(self.written.len() as u64);
+        for &t in &self.written {
+            w.put_f64(t);
+        }
+    }
+
+    /// Restores [`save_state`](Self::save_state)'s list; later frames overwrite the files
+    /// a killed run may have left after the checkpoint.
+    pub fn restore_state(&mut self, r: &mut crate::binio::Reader<'_>) -> Option<()> {
+        self.particles = match r.u8()? {
+            0 => false,
+            1 => true,
+            _ => return None,
+        };
+        let n = r.count(8)?;
+        self.written = (0..n).map(|_| r.f64()).collect::<Option<_>>()?;
+        Some(())
+    }
+
     /// Writes a frame if one is due at the simulation's current step.
     pub fn maybe_write(&mut self, sim: &Simulation) -> Result<()> {
         if !sim.steps().is_multiple_of(self.every_steps) {

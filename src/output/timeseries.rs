@@ -14,6 +14,8 @@ pub struct TimeSeries {
     file: File,
     path: PathBuf,
     row: String,
+    /// Bytes written so far (the file's length).
+    written: u64,
 }
 
 impl TimeSeries {
@@ -24,6 +26,7 @@ impl TimeSeries {
             file,
             path: path.to_path_buf(),
             row: String::new(),
+            written: 0,
         };
         let mut header = String::from("time_s,com_x_m,com_y_m,com_z_m,heading_rad");
         for j in &sim.model.joints {
@@ -41,10 +44,56 @@ impl TimeSeries {
         Ok(ts)
     }
 
+    /// Reopens a file a checkpoint left at `len` bytes (the header and the rows up to the
+    /// checkpoint): rows a run wrote after its last checkpoint are cut, new rows appended.
+    pub fn resume(path: &Path, len: u64) -> Result<Self> {
+        let file = std::fs::OpenOptions::new()
+            .write(true)
+            .open(path)
+            .map_err(|e| Error::io(path, e))?;
+        let have = file.metadata().map_err(|e| Error::io(path, e))?.len();
+        if have < len {
+            return Err(Error::input(format!(
+                "{}: {have} bytes, shorter than the {len} the checkpoint wrote; \
+                 the output directory was changed after the checkpoint",
+                path.display()
+            )));
+        }
+        file.set_len(len).map_err(|e| Error::io(path, e))?;
+        let mut ts = TimeSeries {
+            file,
+            path: path.to_path_buf(),
+            row: String::new(),
+            written: len,
+        };
+        use std::io::Seek;
+        ts.file
+            .seek(std::io::SeekFrom::Start(len))
+            .map_err(|e| Error::io(path, e))?;
+        Ok(ts)
+    }
+
+    /// Bytes written so far: the file's length.
+    pub fn len(&self) -> u64 {
+        self.written
+    }
+
+    /// Whether nothing was written.
+    pub fn is_empty(&self) -> bool {
+        self.written == 0
+    }
+
+    /// Flushes the file to disk (before a checkpoint refers to its length).
+    pub fn sync(&self) -> Result<()> {
+        self.file.sync_data().map_err(|e| Error::io(&self.path, e))
+    }
+
     fn write(&mut self, s: &str) -> Result<()> {
         self.file
             .write_all(s.as_bytes())
-            .map_err(|e| Error::io(&self.path, e))
+            .map_err(|e| Error::io(&self.path, e))?;
+        self.written += s.len() as u64;
+        Ok(())
     }
 
     /// Appends the current state of `sim` as one row.

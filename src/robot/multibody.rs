@@ -72,6 +72,14 @@ pub struct RobotBody {
     pub momentum_projection: bool,
 }
 
+fn bincode_options(limit: u64) -> impl bincode::Options {
+    use bincode::Options;
+    bincode::DefaultOptions::new()
+        .with_fixint_encoding()
+        .with_little_endian()
+        .with_limit(limit)
+}
+
 fn motor_axis(kind: JointKind) -> (JointAxesMask, JointAxis, usize) {
     match kind {
         // Coordinate index in MultibodyJoint::coords: linear 0..3, angular 3..6.
@@ -356,6 +364,55 @@ impl RobotBody {
             let lv = rb.linvel();
             rb.set_linvel(lv + dv, false);
         }
+    }
+
+    /// rapier's complete state (bodies, multibody joint coordinates and velocities, islands,
+    /// the step parameters) as bytes, for a checkpoint: rapier's own snapshot (its serde
+    /// serialization, which leaves out only the pipelines' scratch space), encoded with
+    /// bincode, so every f64 comes back with its bits.
+    pub fn save_state(&self) -> Result<Vec<u8>> {
+        use bincode::Options;
+        bincode_options(u64::MAX)
+            .serialize(&self.world)
+            .map_err(|e| Error::run(format!("checkpoint: cannot encode the robot state: {e}")))
+    }
+
+    /// Restores [`save_state`](Self::save_state)'s bytes into a robot built from the same
+    /// model (the handles and the multibody must be the ones this build made).
+    pub fn restore_state(&mut self, b: &[u8]) -> Result<()> {
+        use bincode::Options;
+        let bad = |what: String| Error::input(format!("checkpoint: robot state: {what}"));
+        let world: PhysicsWorld = bincode_options(b.len() as u64)
+            .deserialize(b)
+            .map_err(|e| bad(e.to_string()))?;
+        if world.bodies.len() != self.world.bodies.len()
+            || self.links.iter().any(|&h| world.bodies.get(h).is_none())
+        {
+            return Err(bad("its bodies are not this robot's links".into()));
+        }
+        let mb = |w: &PhysicsWorld| {
+            self.mb_index
+                .and_then(|i| w.multibody_joints.get_multibody(i))
+                .map(|m| (m.num_links(), m.ndofs()))
+        };
+        if mb(&world) != mb(&self.world) {
+            return Err(bad("its multibody does not match this robot's".into()));
+        }
+        let ip = (
+            world.integration_parameters.dt,
+            world.integration_parameters.num_solver_iterations,
+        );
+        let mine = (
+            self.world.integration_parameters.dt,
+            self.world.integration_parameters.num_solver_iterations,
+        );
+        if ip != mine {
+            return Err(bad(format!(
+                "step parameters {ip:?} differ from the scene's {mine:?}"
+            )));
+        }
+        self.world = world;
+        Ok(())
     }
 
     /// The time step rapier integrates with.

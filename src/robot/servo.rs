@@ -114,6 +114,11 @@ impl Servo {
             .clamp(-p.max_torque, p.max_torque)
     }
 
+    /// Restores the set point (a checkpoint's).
+    pub fn set_set_point(&mut self, set_point: Option<f64>) {
+        self.set_point = set_point;
+    }
+
     /// The set point after the last command, if any.
     pub fn set_point(&self) -> Option<f64> {
         self.set_point

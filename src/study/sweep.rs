@@ -492,6 +492,7 @@ pub fn run_sweep(sweep: &Sweep, out: &Path, opts: &SweepOptions) -> Result<Sweep
     let run_opts = RunOptions {
         progress: opts.progress,
         interrupt: opts.interrupt.clone(),
+        checkpoint_every_s: None,
     };
     let (mut failed, mut interrupted) = (0, false);
     for (k, run) in mine.iter().enumerate() {

@@ -142,6 +142,37 @@ impl Medium for DemMedium {
         vec![("coupling", self.coupling_s)]
     }
 
+    fn save_state(&self, w: &mut Vec<u8>, timers: bool) {
+        use crate::binio::Writer;
+        w.put_u8(self.first as u8);
+        w.put_f64(if timers { self.coupling_s } else { 0.0 });
+        w.put_u64(self.coupler.regions.len() as u64);
+        for &(lo, hi) in &self.coupler.regions {
+            w.put_vec3([lo.x, lo.y, lo.z]);
+            w.put_vec3([hi.x, hi.y, hi.z]);
+        }
+        self.world.save_state(w);
+    }
+
+    fn restore_state(&mut self, r: &mut crate::binio::Reader<'_>) -> Result<()> {
+        let bad = || Error::input("checkpoint: DEM medium state truncated or invalid");
+        self.first = match r.u8() {
+            Some(0) => false,
+            Some(1) => true,
+            _ => return Err(bad()),
+        };
+        self.coupling_s = r.f64().ok_or_else(bad)?;
+        let n = r.count(48).ok_or_else(bad)?;
+        let v = |a: [f64; 3]| Vector::new(a[0], a[1], a[2]);
+        self.coupler.regions.clear();
+        for _ in 0..n {
+            let lo = v(r.vec3().ok_or_else(bad)?);
+            let hi = v(r.vec3().ok_or_else(bad)?);
+            self.coupler.regions.push((lo, hi));
+        }
+        self.world.restore_state(r)
+    }
+
     fn particle_frame(&self) -> Option<String> {
         Some(super::vtk::frame(&self.world))
     }

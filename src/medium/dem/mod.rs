@@ -429,6 +429,162 @@ impl DemWorld {
         Ok(())
     }
 
+    /// Appends the world's dynamic state to `w` for a checkpoint (see `crate::checkpoint`):
+    /// the particles in their current slot order with their forces, the positions at the last
+    /// neighbour rebuild (`x_ref`, from which [`restore_state`](Self::restore_state) rebuilds
+    /// the same lists without re-sorting), the active-region bookkeeping and the counters.
+    /// Everything else (container, contact law, dt limits, domain) comes from the scene.
+    pub fn save_state(&self, w: &mut Vec<u8>) {
+        use crate::binio::Writer;
+        let p = &self.p;
+        let v = |x: Vector| [x.x, x.y, x.z];
+        w.put_u64(p.len() as u64);
+        for s in 0..p.len() {
+            w.put_u32(p.id[s]);
+            w.put_u8(p.frozen[s] as u8);
+            for x in [p.pos[s], p.vel[s], p.omega[s], p.force[s], p.torque[s], self.x_ref[s]] {
+                w.put_vec3(v(x));
+            }
+        }
+        for id in 0..p.len() {
+            w.put_f64(self.rest_time[id]);
+            w.put_vec3(v(self.anchor[id]));
+        }
+        w.put_u64(self.touched_frozen.len() as u64);
+        for &id in &self.touched_frozen {
+            w.put_u32(id);
+        }
+        for x in [self.dt, self.time, self.ke_ref, self.active_sum, self.cfg.damping] {
+            w.put_f64(x);
+        }
+        w.put_f64(self.last_overlap.ratio);
+        w.put_u64(self.last_overlap.slot as u64);
+        for x in [self.step, self.rebuilds, self.frozen_contacts] {
+            w.put_u64(x);
+        }
+        w.put_u32(self.since_activity);
+    }
+
+    /// Restores the state written by [`save_state`](Self::save_state) into a world built from
+    /// the same bed and configuration: same particle count, ids a permutation of them.
+    pub fn restore_state(&mut self, r: &mut crate::binio::Reader<'_>) -> Result<()> {
+        let bad = |what: &str| Error::input(format!("checkpoint: DEM state: {what}"));
+        let n = r.count(4 + 1 + 18 * 8).ok_or_else(|| bad("truncated particles"))?;
+        if n != self.p.len() {
+            return Err(bad(&format!(
+                "{n} particles, the scene's bed has {}",
+                self.p.len()
+            )));
+        }
+        let vec = |r: &mut crate::binio::Reader<'_>| {
+            r.vec3()
+                .map(|a| Vector::new(a[0], a[1], a[2]))
+                .ok_or_else(|| bad("truncated particles"))
+        };
+        let mut seen = vec![false; n];
+        let mut perm = Vec::with_capacity(n);
+        let (mut frozen, mut arrays) = (Vec::with_capacity(n), Vec::with_capacity(n));
+        for _ in 0..n {
+            let id = r.u32().ok_or_else(|| bad("truncated particles"))? as usize;
+            if id >= n || std::mem::replace(&mut seen[id], true) {
+                return Err(bad(&format!("particle id {id} out of range or repeated")));
+            }
+            perm.push(self.p.slot_of[id]);
+            frozen.push(match r.u8() {
+                Some(0) => false,
+                Some(1) => true,
+                _ => return Err(bad("frozen flag not 0 or 1")),
+            });
+            let mut a = [Vector::ZERO; 6];
+            for x in a.iter_mut() {
+                *x = vec(r)?;
+            }
+            if !a.iter().all(|x| x.is_finite()) {
+                return Err(bad(&format!("particle {id}: non-finite state")));
+            }
+            arrays.push(a);
+        }
+        let mut rest_time = Vec::with_capacity(n);
+        let mut anchor = Vec::with_capacity(n);
+        for _ in 0..n {
+            rest_time.push(r.f64().ok_or_else(|| bad("truncated activity"))?);
+            anchor.push(vec(r)?);
+        }
+        let k = r.count(4).ok_or_else(|| bad("truncated activity"))?;
+        let mut touched = Vec::with_capacity(k);
+        for _ in 0..k {
+            let id = r.u32().ok_or_else(|| bad("truncated activity"))?;
+            if id as usize >= n {
+                return Err(bad(&format!("touched particle id {id} out of range")));
+            }
+            touched.push(id);
+        }
+        let mut f = [0.0; 6];
+        for x in f.iter_mut() {
+            *x = r.f64().ok_or_else(|| bad("truncated counters"))?;
+        }
+        let [dt, time, ke_ref, active_sum, damping, overlap] = f;
+        let slot = r.u64().ok_or_else(|| bad("truncated counters"))? as usize;
+        let mut c = [0u64; 3];
+        for x in c.iter_mut() {
+            *x = r.u64().ok_or_else(|| bad("truncated counters"))?;
+        }
+        let since = r.u32().ok_or_else(|| bad("truncated counters"))?;
+        if slot >= n.max(1) || !(dt > 0.0 && dt.is_finite()) {
+            return Err(bad("counters out of range"));
+        }
+        if frozen.windows(2).any(|w| w[0] && !w[1]) {
+            return Err(bad("frozen particles not in the last slots"));
+        }
+
+        self.p.permute(&perm);
+        for (s, (a, fr)) in arrays.iter().zip(&frozen).enumerate() {
+            self.p.frozen[s] = *fr;
+            self.p.pos[s] = a[5];
+        }
+        // The lists exactly as the last rebuild made them: the same grid and lists from the
+        // same positions in the same slot order (no wrap, no sort: they were done then).
+        let dmax = 2.0 * self.p.radius.iter().cloned().fold(0.0, f64::max);
+        let grid = Grid::new(&self.cfg.container, dmax + self.skin, &self.p.pos)?;
+        self.nl = NeighbourList::build(
+            &grid,
+            &self.cfg.container,
+            &self.p.pos,
+            &self.p.radius,
+            &self.p.frozen,
+            self.skin,
+            self.pool.as_ref(),
+        );
+        let keys: Vec<u32> = (0..n)
+            .map(|s| grid::sort_key(&grid, self.p.pos[s], self.p.frozen[s]))
+            .collect();
+        self.cell_start = grid::key_starts(&grid, &keys);
+        self.grid = grid;
+        self.x_ref.clone_from(&self.p.pos);
+        for (s, a) in arrays.iter().enumerate() {
+            self.p.pos[s] = a[0];
+            self.p.vel[s] = a[1];
+            self.p.omega[s] = a[2];
+            self.p.force[s] = a[3];
+            self.p.torque[s] = a[4];
+        }
+        self.rest_time = rest_time;
+        self.anchor = anchor;
+        self.touched_frozen = touched;
+        self.dt = dt;
+        self.time = time;
+        self.ke_ref = ke_ref;
+        self.active_sum = active_sum;
+        self.cfg.damping = damping;
+        self.last_overlap = OverlapMax {
+            ratio: overlap,
+            slot,
+        };
+        [self.step, self.rebuilds, self.frozen_contacts] = c;
+        self.since_activity = since;
+        Ok(())
+    }
+
     /// Fraction of the particles that are active (1 without an active region).
     pub fn active_fraction(&self) -> f64 {
         self.nl.active as f64 / self.p.len() as f64

@@ -1,0 +1,318 @@
+//! Checkpoint and resume (src/checkpoint.rs): a run checkpointed after k steps and resumed in
+//! a fresh simulation equals the uninterrupted run bit for bit — the complete dynamic state
+//! (`Simulation::dynamic_state`: every particle's position, velocity, spin, force, torque and
+//! last-rebuild position in slot order, the active region's flags and clocks, rapier's state
+//! of the multibody, servo set points, held targets, counters) — for a DEM swim interrupted
+//! mid-cycle at 1 and 2 DEM threads, and for an RFT run; and through the CLI, a run killed
+//! with SIGKILL at a random (seeded) moment, or stopped with Ctrl-C (SIGINT), leaves a readable
+//! checkpoint from which `sandswim resume` ends with the same `timeseries.csv` (byte for byte)
+//! and `summary.json` (all but the wall-time fields) as the uninterrupted run.
+
+use sandswim::checkpoint::Checkpoint;
+use sandswim::math::Vector;
+use sandswim::medium::dem::{Bed, BedSpec, ParticleState};
+use sandswim::scene::LoadedScene;
+use sandswim::sim::Simulation;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+const SPEC: &str = r#"
+[container]
+size = [0.42, 0.072, 0.3]
+periodic = [true, true]
+[particles]
+diameter = 0.006
+density = 1030.0
+count = 1
+"#;
+
+/// A stack of 6 mm spheres in touching contact, 70 × 12 × 5 on the floor of a periodic
+/// 0.42 × 0.072 m box (4200 spheres before the robot's overlap is removed: more than the 2048
+/// above which the DEM runs on its thread pool).
+fn lattice_bed(dir: &Path) -> (PathBuf, f64) {
+    let mut states = Vec::new();
+    for i in 0..70 {
+        for j in 0..12 {
+            for k in 0..5 {
+                states.push(ParticleState {
+                    pos: Vector::new(
+                        0.003 + 0.006 * i as f64,
+                        0.003 + 0.006 * j as f64,
+                        0.003 + 0.005_999 * k as f64,
+                    ),
+                    vel: Vector::ZERO,
+                    omega: Vector::ZERO,
+                    radius: 0.003,
+                    density: 1030.0,
+                });
+            }
+        }
+    }
+    let spec = BedSpec::from_toml(SPEC, "spec").unwrap();
+    let bed = Bed::from_states(spec, states, "lattice".into());
+    let path = dir.join("lattice.bed");
+    bed.save(&path).unwrap();
+    (path, bed.meta.surface_height)
+}
+
+/// A DEM swim in the lattice: a 20 Hz wave (one cycle = 0.05 s = 5000 steps) so the robot
+/// moves grains within a short run; the active region freezes grains at rest after 2 ms.
+fn dem_scene_text(bed: &Path, surface: f64, threads: usize, duration_s: f64) -> String {
+    format!(
+        r#"name = "ckpt-dem"
+[robot]
+urdf = "builtin:sandfish7"
+position_m = [0.05, 0.036, 0.0]
+[controller]
+kind = "wave"
+frequency_hz = 20.0
+joint_amplitude_rad = 0.6
+ramp_s = 0.002
+[medium]
+kind = "dem"
+bed = "{}"
+burial_depth_m = {}
+threads = {threads}
+active_region = {{ sleep_time_s = 0.002, update_every_steps = 50 }}
+[time]
+duration_s = {duration_s}
+dt_s = 1e-5
+[output]
+sample_hz = 2000
+"#,
+        bed.display(),
+        surface - 0.014
+    )
+}
+
+fn build(scene: &LoadedScene) -> Simulation {
+    sandswim::setup::build(scene).unwrap().sim
+}
+
+fn steps(sim: &mut Simulation, n: u64) {
+    for _ in 0..n {
+        sim.step().unwrap();
+    }
+}
+
+/// N steps straight vs. k steps, checkpoint to bytes, restore into a freshly built simulation,
+/// N − k steps: the final dynamic states' bytes (timers zeroed) must be equal.
+fn straight_vs_resumed(scene: &LoadedScene, n: u64, k: u64) -> Vec<u8> {
+    let mut a = build(scene);
+    steps(&mut a, n);
+    let want = a.dynamic_state().unwrap();
+
+    let mut b = build(scene);
+    steps(&mut b, k);
+    let bytes = b.save_state().unwrap();
+    let at_k = b.dynamic_state().unwrap();
+    drop(b);
+    let mut c = build(scene);
+    c.restore_state(&bytes).unwrap();
+    assert_eq!(
+        c.dynamic_state().unwrap(),
+        at_k,
+        "restored state differs from the saved one"
+    );
+    assert_eq!(c.steps(), k);
+    steps(&mut c, n - k);
+    let got = c.dynamic_state().unwrap();
+    assert_eq!(got.len(), want.len());
+    let first = got.iter().zip(&want).position(|(x, y)| x != y);
+    assert!(
+        first.is_none(),
+        "resumed state differs from the uninterrupted one at byte {first:?} of {}",
+        want.len()
+    );
+    assert_eq!(
+        a.links()[0].com.to_array().map(f64::to_bits),
+        c.links()[0].com.to_array().map(f64::to_bits)
+    );
+    want
+}
+
+#[test]
+fn a_dem_swim_resumed_mid_cycle_equals_the_uninterrupted_run_at_1_and_2_threads() {
+    let dir = tempfile::tempdir().unwrap();
+    let (bed, surface) = lattice_bed(dir.path());
+    let mut finals = Vec::new();
+    for threads in [1, 2] {
+        let text = dem_scene_text(&bed, surface, threads, 1.0);
+        let scene = LoadedScene::from_str(&text, "ckpt-dem", None, &[]).unwrap();
+        let probe = build(&scene);
+        let n_particles = probe.medium().particle_count();
+        assert!(n_particles > 2048, "{n_particles} particles: no thread pool");
+        drop(probe);
+        // 1200 steps; checkpoint at step 737 (t = 7.37 ms: mid-way through the ramped-in
+        // first wave cycle, between two active-region updates and two sample rows)
+        let start = Instant::now();
+        let state = straight_vs_resumed(&scene, 1200, 737);
+        eprintln!(
+            "{threads} thread(s), {n_particles} particles: resumed == uninterrupted ({} bytes \
+             of state) in {:.1} s",
+            state.len(),
+            start.elapsed().as_secs_f64()
+        );
+        finals.push(state);
+    }
+    assert!(finals[0] == finals[1], "1 and 2 threads end in different states");
+}
+
+#[test]
+fn an_rft_run_resumed_equals_the_uninterrupted_run() {
+    let scene = LoadedScene::from_file(
+        &root().join("configs/paper-rft.toml"),
+        &["controller.ramp_s=0.01".into()],
+    )
+    .unwrap();
+    // dt = 5e-5: 600 steps = 30 ms, checkpoint at step 263
+    straight_vs_resumed(&scene, 600, 263);
+}
+
+#[test]
+fn an_external_controller_process_is_refused_with_a_message() {
+    let scene = LoadedScene::from_file(
+        &root().join("configs/process-wave.toml"),
+        &["time.duration_s=0.001".into()],
+    )
+    .unwrap();
+    let Ok(setup) = sandswim::setup::build(&scene) else {
+        eprintln!("skipped: the process controller cannot start here (python3?)");
+        return;
+    };
+    let e = setup.sim.save_state().unwrap_err().to_string();
+    assert!(e.contains("cannot be checkpointed"), "{e}");
+}
+
+// ---- the CLI: SIGKILL and Ctrl-C ----
+
+fn sandswim(args: &[&str], dir: &Path) -> std::process::Child {
+    Command::new(env!("CARGO_BIN_EXE_sandswim"))
+        .args(args)
+        .current_dir(dir)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap()
+}
+
+fn finish(child: std::process::Child) -> (bool, String) {
+    let o = child.wait_with_output().unwrap();
+    (o.status.success(), String::from_utf8_lossy(&o.stderr).into())
+}
+
+/// summary.json without the fields that measure wall time.
+fn summary_without_wall(dir: &Path) -> serde_json::Value {
+    let text = std::fs::read_to_string(dir.join("summary.json")).unwrap();
+    let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let m = v.as_object_mut().unwrap();
+    for k in [
+        "wall_time_s",
+        "wall_s_per_sim_s",
+        "particle_steps_per_s",
+        "profile_s",
+    ] {
+        assert!(m.remove(k).is_some(), "no {k}");
+    }
+    v
+}
+
+fn cli_scene(dir: &Path, duration_s: f64) -> PathBuf {
+    let (bed, surface) = lattice_bed(dir);
+    let p = dir.join("scene.toml");
+    std::fs::write(&p, dem_scene_text(&bed, surface, 2, duration_s)).unwrap();
+    p
+}
+
+/// The uninterrupted run, then runs stopped by `stop` (SIGKILL or SIGINT) at seeded random
+/// moments after their first checkpoint, each resumed: same outputs.
+fn stopped_and_resumed_equal_uninterrupted(signal: &str, seed: u64, tries: usize) {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let scene = cli_scene(d, 0.012);
+    let scene_s = scene.to_str().unwrap();
+    let full = d.join("full");
+    let t0 = Instant::now();
+    let (ok, err) = finish(sandswim(
+        &["run", scene_s, "--out", full.to_str().unwrap()],
+        d,
+    ));
+    assert!(ok, "{err}");
+    let full_s = t0.elapsed();
+    let want_csv = std::fs::read(full.join("timeseries.csv")).unwrap();
+    let want_summary = summary_without_wall(&full);
+    assert_eq!(want_summary["completed"], true);
+
+    let mut rng = sandswim::medium::dem::particles::SplitMix64::new(seed);
+    for k in 0..tries {
+        let out = d.join(format!("{signal}-{k}"));
+        let out_s = out.to_str().unwrap();
+        let child = sandswim(
+            &[
+                "run",
+                scene_s,
+                "--out",
+                out_s,
+                "--checkpoint-every",
+                "0.0007",
+            ],
+            d,
+        );
+        let ck = out.join("checkpoint.bin");
+        let start = Instant::now();
+        while !ck.exists() && start.elapsed() < Duration::from_secs(120) {
+            std::thread::sleep(Duration::from_millis(2));
+        }
+        assert!(ck.exists(), "no checkpoint within 120 s");
+        // a random moment in the rest of the run
+        let delay = rng.uniform(0.0, 0.6) * full_s.as_secs_f64();
+        std::thread::sleep(Duration::from_secs_f64(delay));
+        let pid = child.id().to_string();
+        let _ = Command::new("kill")
+            .args([&format!("-{signal}"), &pid])
+            .status();
+        let (_, err) = finish(child);
+        let c = Checkpoint::read(&ck).unwrap_or_else(|e| panic!("{signal} after {delay:.2} s: {e}"));
+        let ran = std::fs::read_to_string(out.join("summary.json"))
+            .map(|s| s.contains("\"completed\": true"))
+            .unwrap_or(false);
+        eprintln!(
+            "{signal} after {delay:.2} s: checkpoint at step {}{}",
+            c.steps,
+            if ran { " (the run had finished)" } else { "" }
+        );
+        if signal == "INT" && !ran {
+            assert!(err.contains("interrupted"), "{err}");
+            let s = summary_without_wall(&out);
+            assert_eq!(s["completed"], false);
+            assert_eq!(
+                s["steps"].as_u64(),
+                Some(c.steps),
+                "Ctrl-C's checkpoint is at the last step"
+            );
+        }
+        let (ok, err) = finish(sandswim(&["resume", out_s], d));
+        assert!(ok, "resume after {signal}: {err}");
+        assert!(
+            std::fs::read(out.join("timeseries.csv")).unwrap() == want_csv,
+            "timeseries.csv differs after {signal} at step {} and resume",
+            c.steps
+        );
+        assert_eq!(summary_without_wall(&out), want_summary);
+    }
+}
+
+#[test]
+fn a_run_killed_with_sigkill_at_a_random_moment_resumes_to_the_same_outputs() {
+    stopped_and_resumed_equal_uninterrupted("KILL", 2026, 2);
+}
+
+#[test]
+fn ctrl_c_writes_a_checkpoint_and_valid_partial_outputs_and_resume_completes_the_run() {
+    stopped_and_resumed_equal_uninterrupted("INT", 7, 1);
+}
