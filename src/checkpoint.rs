@@ -167,7 +167,9 @@ impl Checkpoint {
             return Err(bad("checkpoint interval or wall time out of range"));
         }
         if sim.len() < 8 || u64::from_le_bytes(sim[..8].try_into().unwrap_or([0; 8])) != steps {
-            return Err(bad("the simulation's step counter disagrees with the header"));
+            return Err(bad(
+                "the simulation's step counter disagrees with the header",
+            ));
         }
         Ok(Checkpoint {
             sandswim_version,

@@ -9,8 +9,8 @@ pub mod robot;
 
 pub use error::{Error, Result};
 pub mod bench;
-pub mod checkpoint;
 pub mod binio;
+pub mod checkpoint;
 pub mod control;
 pub mod coupling;
 pub mod metrics;

@@ -152,9 +152,8 @@ fn run_from(
             (series, 0.0)
         }
         Some(ck) => {
-            let bad = |what: &str| {
-                Error::input(format!("checkpoint in {}: {what}", out_dir.display()))
-            };
+            let bad =
+                |what: &str| Error::input(format!("checkpoint in {}: {what}", out_dir.display()));
             sim.restore_state(&ck.sim)?;
             metrics
                 .restore_state(&mut crate::binio::Reader::new(&ck.metrics))
@@ -172,7 +171,10 @@ fn run_from(
                 (None, None) => {}
                 _ => return Err(bad("frames on in one of scene and checkpoint only")),
             }
-            (TimeSeries::resume(&series_path, ck.timeseries_len)?, ck.wall_s)
+            (
+                TimeSeries::resume(&series_path, ck.timeseries_len)?,
+                ck.wall_s,
+            )
         }
     };
     let (robot_hash, bed_hash) = (summary.robot_hash.clone(), summary.bed_hash.clone());
@@ -247,7 +249,13 @@ fn run_from(
             let wall = start.elapsed().as_secs_f64();
             if wall - last_refresh > SUMMARY_REFRESH_S {
                 last_refresh = wall;
-                fill(&mut summary, &sim, &metrics, wall_before + wall, body_length_m);
+                fill(
+                    &mut summary,
+                    &sim,
+                    &metrics,
+                    wall_before + wall,
+                    body_length_m,
+                );
                 write_summary(&summary)?;
             }
         }

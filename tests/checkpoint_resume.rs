@@ -100,9 +100,17 @@ fn steps(sim: &mut Simulation, n: u64) {
     }
 }
 
+/// The DEM world's neighbour-rebuild count: the state ends with the world's counters step,
+/// rebuilds, frozen_contacts (u64 each) and since_activity (u32), see `DemWorld::save_state`.
+fn rebuilds(state: &[u8]) -> u64 {
+    let at = state.len() - 20;
+    u64::from_le_bytes(state[at..at + 8].try_into().unwrap())
+}
+
 /// N steps straight vs. k steps, checkpoint to bytes, restore into a freshly built simulation,
-/// N − k steps: the final dynamic states' bytes (timers zeroed) must be equal.
-fn straight_vs_resumed(scene: &LoadedScene, n: u64, k: u64) -> Vec<u8> {
+/// N − k steps: the final dynamic states' bytes (timers zeroed) must be equal. Returns the
+/// final state and the checkpoint at k.
+fn straight_vs_resumed(scene: &LoadedScene, n: u64, k: u64) -> (Vec<u8>, Vec<u8>) {
     let mut a = build(scene);
     steps(&mut a, n);
     let want = a.dynamic_state().unwrap();
@@ -120,6 +128,12 @@ fn straight_vs_resumed(scene: &LoadedScene, n: u64, k: u64) -> Vec<u8> {
         "restored state differs from the saved one"
     );
     assert_eq!(c.steps(), k);
+    if let Some(f) = c.medium().active_fraction() {
+        assert!(
+            f < 1.0,
+            "active fraction {f} at the checkpoint: nothing frozen"
+        );
+    }
     steps(&mut c, n - k);
     let got = c.dynamic_state().unwrap();
     assert_eq!(got.len(), want.len());
@@ -133,7 +147,7 @@ fn straight_vs_resumed(scene: &LoadedScene, n: u64, k: u64) -> Vec<u8> {
         a.links()[0].com.to_array().map(f64::to_bits),
         c.links()[0].com.to_array().map(f64::to_bits)
     );
-    want
+    (want, bytes)
 }
 
 #[test]
@@ -146,21 +160,42 @@ fn a_dem_swim_resumed_mid_cycle_equals_the_uninterrupted_run_at_1_and_2_threads(
         let scene = LoadedScene::from_str(&text, "ckpt-dem", None, &[]).unwrap();
         let probe = build(&scene);
         let n_particles = probe.medium().particle_count();
-        assert!(n_particles > 2048, "{n_particles} particles: no thread pool");
+        assert!(
+            n_particles > 2048,
+            "{n_particles} particles: no thread pool"
+        );
         drop(probe);
-        // 1200 steps; checkpoint at step 737 (t = 7.37 ms: mid-way through the ramped-in
-        // first wave cycle, between two active-region updates and two sample rows)
+        // 4000 steps (40 ms); checkpoint at step 2371 (t = 23.71 ms: mid-way through the
+        // first 50 ms wave cycle, between two active-region updates and two sample rows)
         let start = Instant::now();
-        let state = straight_vs_resumed(&scene, 1200, 737);
+        let (state, at_k) = straight_vs_resumed(&scene, 4000, 2371);
+        let r = (rebuilds(&at_k), rebuilds(&state));
         eprintln!(
             "{threads} thread(s), {n_particles} particles: resumed == uninterrupted ({} bytes \
-             of state) in {:.1} s",
+             of state; neighbour rebuilds {} at the checkpoint, {} at the end) in {:.1} s",
             state.len(),
+            r.0,
+            r.1,
             start.elapsed().as_secs_f64()
         );
-        finals.push(state);
+        assert!(
+            r.1 > r.0 + 1,
+            "no neighbour rebuild after the checkpoint: {r:?}"
+        );
+        finals.push((scene, state, at_k));
     }
-    assert!(finals[0] == finals[1], "1 and 2 threads end in different states");
+    assert!(
+        finals[0].1 == finals[1].1,
+        "1 and 2 threads end in different states"
+    );
+    // a checkpoint of the 1-thread run resumed at 2 threads ends in the same state
+    let mut c = build(&finals[1].0);
+    c.restore_state(&finals[0].2).unwrap();
+    steps(&mut c, 4000 - 2371);
+    assert!(
+        c.dynamic_state().unwrap() == finals[0].1,
+        "1 → 2 threads resume differs"
+    );
 }
 
 #[test]
@@ -171,7 +206,8 @@ fn an_rft_run_resumed_equals_the_uninterrupted_run() {
     )
     .unwrap();
     // dt = 5e-5: 600 steps = 30 ms, checkpoint at step 263
-    straight_vs_resumed(&scene, 600, 263);
+    let (end, _) = straight_vs_resumed(&scene, 600, 263);
+    assert!(!end.is_empty());
 }
 
 #[test]
@@ -203,7 +239,10 @@ fn sandswim(args: &[&str], dir: &Path) -> std::process::Child {
 
 fn finish(child: std::process::Child) -> (bool, String) {
     let o = child.wait_with_output().unwrap();
-    (o.status.success(), String::from_utf8_lossy(&o.stderr).into())
+    (
+        o.status.success(),
+        String::from_utf8_lossy(&o.stderr).into(),
+    )
 }
 
 /// summary.json without the fields that measure wall time.
@@ -234,7 +273,7 @@ fn cli_scene(dir: &Path, duration_s: f64) -> PathBuf {
 fn stopped_and_resumed_equal_uninterrupted(signal: &str, seed: u64, tries: usize) {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    let scene = cli_scene(d, 0.012);
+    let scene = cli_scene(d, 0.03);
     let scene_s = scene.to_str().unwrap();
     let full = d.join("full");
     let t0 = Instant::now();
@@ -259,7 +298,7 @@ fn stopped_and_resumed_equal_uninterrupted(signal: &str, seed: u64, tries: usize
                 "--out",
                 out_s,
                 "--checkpoint-every",
-                "0.0007",
+                "0.0017",
             ],
             d,
         );
@@ -277,7 +316,8 @@ fn stopped_and_resumed_equal_uninterrupted(signal: &str, seed: u64, tries: usize
             .args([&format!("-{signal}"), &pid])
             .status();
         let (_, err) = finish(child);
-        let c = Checkpoint::read(&ck).unwrap_or_else(|e| panic!("{signal} after {delay:.2} s: {e}"));
+        let c =
+            Checkpoint::read(&ck).unwrap_or_else(|e| panic!("{signal} after {delay:.2} s: {e}"));
         let ran = std::fs::read_to_string(out.join("summary.json"))
             .map(|s| s.contains("\"completed\": true"))
             .unwrap_or(false);
@@ -309,7 +349,7 @@ fn stopped_and_resumed_equal_uninterrupted(signal: &str, seed: u64, tries: usize
 
 #[test]
 fn a_run_killed_with_sigkill_at_a_random_moment_resumes_to_the_same_outputs() {
-    stopped_and_resumed_equal_uninterrupted("KILL", 2026, 2);
+    stopped_and_resumed_equal_uninterrupted("KILL", 2026, 3);
 }
 
 #[test]

@@ -560,3 +560,163 @@ fn lammps_gzip_bomb_is_refused_at_the_cap() {
     // a string grown to the cap doubles at most once past it
     assert!(LARGEST.load(Ordering::Relaxed) <= 4 << 20);
 }
+
+// ---- the checkpoint reader ----
+
+/// The scene of the checkpoint seed: the paper robot on the 12-grain seed bed (paths relative
+/// to the crate root, where tests run, so the committed seed works on any machine).
+const CHECKPOINT_SEED_SCENE: &str = r#"name = "ckpt-seed"
+[robot]
+urdf = "builtin:sandfish7"
+[controller]
+kind = "wave"
+frequency_hz = 1.0
+periods_on_body = 1.0
+joint_amplitude_rad = 0.5
+ramp_s = 0.01
+[medium]
+kind = "dem"
+bed = "small.bed"
+burial_depth_m = 0.0
+[time]
+duration_s = 1.0
+dt_s = 1e-5
+"#;
+
+fn checkpoint_seed_scene() -> LoadedScene {
+    LoadedScene::from_str(
+        CHECKPOINT_SEED_SCENE,
+        "ckpt-seed",
+        Some(PathBuf::from("tests/fuzz_corpus/bed")),
+        &[],
+    )
+    .unwrap()
+}
+
+/// Regenerates `tests/fuzz_corpus/checkpoint/dem12.ckpt` (run by hand): the seed scene after
+/// 30 steps, as the runner writes it.
+#[test]
+#[ignore]
+fn regenerate_checkpoint_seed() {
+    let mut sim = sandswim::setup::build(&checkpoint_seed_scene())
+        .unwrap()
+        .sim;
+    let mut metrics = sandswim::metrics::Metrics::new(None, 0.0);
+    let mut midline = sandswim::output::midline::MidlineRecorder::new(sim.dt());
+    metrics.record_com(0.0, sim.com());
+    midline.maybe_record(&sim);
+    for _ in 0..30 {
+        sim.step().unwrap();
+        metrics.record_com(sim.time(), sim.com());
+    }
+    let (mut m, mut ml) = (Vec::new(), Vec::new());
+    metrics.save_state(&mut m);
+    midline.save_state(&mut ml);
+    let s = checkpoint_seed_scene();
+    let ck = sandswim::checkpoint::Checkpoint {
+        sandswim_version: env!("CARGO_PKG_VERSION").into(),
+        source: s.source.clone(),
+        base_dir: Some("tests/fuzz_corpus/bed".into()),
+        text: s.text.clone(),
+        overrides: vec![],
+        robot_hash: "0".into(),
+        bed_hash: None,
+        steps: sim.steps(),
+        every_s: 1e-4,
+        wall_s: 0.5,
+        timeseries_len: 100,
+        metrics: m,
+        midline: ml,
+        frames: None,
+        sim: sim.save_state().unwrap(),
+    };
+    let dir = root().join("tests/fuzz_corpus/checkpoint");
+    std::fs::create_dir_all(&dir).unwrap();
+    ck.write(&dir.join("dem12.ckpt")).unwrap();
+}
+
+/// The whole read side of a resume: parse the file, parse its scene, restore the simulation
+/// (rapier's snapshot, the DEM particles and lists, servos) and the recorders.
+fn read_checkpoint(
+    sim: &mut sandswim::sim::Simulation,
+    b: &[u8],
+    name: &str,
+) -> sandswim::Result<()> {
+    use sandswim::binio::Reader;
+    let ck = sandswim::checkpoint::Checkpoint::from_bytes(b, name)?;
+    ck.scene()?;
+    sim.restore_state(&ck.sim)?;
+    let bad = |w: &str| Error::input(format!("{name}: {w}"));
+    sandswim::metrics::Metrics::new(None, 0.0)
+        .restore_state(&mut Reader::new(&ck.metrics))
+        .ok_or_else(|| bad("metrics"))?;
+    sandswim::output::midline::MidlineRecorder::new(1e-5)
+        .restore_state(&mut Reader::new(&ck.midline), sim.links().len())
+        .ok_or_else(|| bad("midline"))?;
+    Ok(())
+}
+
+#[test]
+fn checkpoint_reader_never_panics() {
+    let seeds = corpus("checkpoint");
+    let sim = std::cell::RefCell::new(
+        sandswim::setup::build(&checkpoint_seed_scene())
+            .unwrap()
+            .sim,
+    );
+    for (name, b) in &seeds {
+        read_checkpoint(&mut sim.borrow_mut(), b, name)
+            .unwrap_or_else(|e| panic!("seed {name}: {e}"));
+    }
+    let report = Report::start();
+    runner()
+        .run(&(mutations(), any::<bool>()), |((k, muts), sealed)| {
+            let (name, b) = &seeds[k % seeds.len()];
+            let mut input = apply(b.clone(), &muts, &seeds);
+            if sealed {
+                input = reseal(input);
+            }
+            typed(read_checkpoint(&mut sim.borrow_mut(), &input, name), name)
+        })
+        .unwrap_or_else(|e| panic!("checkpoint: {e}"));
+    report.print("checkpoint (half re-sealed)");
+}
+
+/// Truncated, wrong version, wrong endianness, corrupted: each refused with its message.
+#[test]
+fn checkpoint_reader_refuses_truncated_wrong_version_wrong_endianness_corrupt() {
+    use sandswim::checkpoint::Checkpoint;
+    let b = std::fs::read(root().join("tests/fuzz_corpus/checkpoint/dem12.ckpt")).unwrap();
+    let mut sim = sandswim::setup::build(&checkpoint_seed_scene())
+        .unwrap()
+        .sim;
+    read_checkpoint(&mut sim, &b, "seed").unwrap();
+    let cuts: Vec<usize> = (0..64).chain((64..b.len()).step_by(61)).collect();
+    for &cut in &cuts {
+        let e = Checkpoint::from_bytes(&b[..cut], "cut").unwrap_err();
+        assert!(matches!(e, Error::Input(_)), "cut {cut}: {e}");
+        let e = read_checkpoint(&mut sim, &reseal(b[..cut].to_vec()), "cut").unwrap_err();
+        assert!(matches!(e, Error::Input(_)), "resealed cut {cut}: {e}");
+    }
+    let mut v = b.clone();
+    v[8..12].copy_from_slice(&2u32.to_le_bytes());
+    let e = Checkpoint::from_bytes(&reseal(v), "v2")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("format version 2"), "{e}");
+    let mut be = b.clone();
+    be[8..12].reverse();
+    let e = Checkpoint::from_bytes(&be, "big-endian")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("format version 16777216"), "{e}");
+    let mut c = b.clone();
+    let k = b.len() / 2;
+    c[k] ^= 0x10;
+    let e = Checkpoint::from_bytes(&c, "flip").unwrap_err().to_string();
+    assert!(e.contains("checksum"), "{e}");
+    let e = Checkpoint::from_bytes(b"SANDBED\0", "bed")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("not a sandswim checkpoint"), "{e}");
+}

@@ -442,7 +442,14 @@ impl DemWorld {
         for s in 0..p.len() {
             w.put_u32(p.id[s]);
             w.put_u8(p.frozen[s] as u8);
-            for x in [p.pos[s], p.vel[s], p.omega[s], p.force[s], p.torque[s], self.x_ref[s]] {
+            for x in [
+                p.pos[s],
+                p.vel[s],
+                p.omega[s],
+                p.force[s],
+                p.torque[s],
+                self.x_ref[s],
+            ] {
                 w.put_vec3(v(x));
             }
         }
@@ -454,7 +461,13 @@ impl DemWorld {
         for &id in &self.touched_frozen {
             w.put_u32(id);
         }
-        for x in [self.dt, self.time, self.ke_ref, self.active_sum, self.cfg.damping] {
+        for x in [
+            self.dt,
+            self.time,
+            self.ke_ref,
+            self.active_sum,
+            self.cfg.damping,
+        ] {
             w.put_f64(x);
         }
         w.put_f64(self.last_overlap.ratio);
@@ -469,7 +482,9 @@ impl DemWorld {
     /// the same bed and configuration: same particle count, ids a permutation of them.
     pub fn restore_state(&mut self, r: &mut crate::binio::Reader<'_>) -> Result<()> {
         let bad = |what: &str| Error::input(format!("checkpoint: DEM state: {what}"));
-        let n = r.count(4 + 1 + 18 * 8).ok_or_else(|| bad("truncated particles"))?;
+        let n = r
+            .count(4 + 1 + 18 * 8)
+            .ok_or_else(|| bad("truncated particles"))?;
         if n != self.p.len() {
             return Err(bad(&format!(
                 "{n} particles, the scene's bed has {}",
@@ -546,6 +561,12 @@ impl DemWorld {
         // same positions in the same slot order (no wrap, no sort: they were done then).
         let dmax = 2.0 * self.p.radius.iter().cloned().fold(0.0, f64::max);
         let grid = Grid::new(&self.cfg.container, dmax + self.skin, &self.p.pos)?;
+        let keys: Vec<u32> = (0..n)
+            .map(|s| grid::sort_key(&grid, self.p.pos[s], self.p.frozen[s]))
+            .collect();
+        if keys.windows(2).any(|k| k[0] > k[1]) {
+            return Err(bad("the slots are not in the neighbour grid's cell order"));
+        }
         self.nl = NeighbourList::build(
             &grid,
             &self.cfg.container,
@@ -555,9 +576,6 @@ impl DemWorld {
             self.skin,
             self.pool.as_ref(),
         );
-        let keys: Vec<u32> = (0..n)
-            .map(|s| grid::sort_key(&grid, self.p.pos[s], self.p.frozen[s]))
-            .collect();
         self.cell_start = grid::key_starts(&grid, &keys);
         self.grid = grid;
         self.x_ref.clone_from(&self.p.pos);
