@@ -274,11 +274,25 @@ fn stopped_and_resumed_equal_uninterrupted(signal: &str, seed: u64, tries: usize
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
     let scene = cli_scene(d, 0.03);
-    let scene_s = scene.to_str().unwrap();
+    stopped_and_resumed(d, &[scene.to_str().unwrap()], "0.0017", signal, seed, tries);
+}
+
+/// `run_args` (scene and overrides) run uninterrupted, then with `--checkpoint-every every`
+/// stopped by `signal` at `tries` seeded random moments and resumed: the same outputs.
+fn stopped_and_resumed(
+    d: &Path,
+    run_args: &[&str],
+    every: &str,
+    signal: &str,
+    seed: u64,
+    tries: usize,
+) {
     let full = d.join("full");
     let t0 = Instant::now();
+    let mut args = vec!["run"];
+    args.extend_from_slice(run_args);
     let (ok, err) = finish(sandswim(
-        &["run", scene_s, "--out", full.to_str().unwrap()],
+        &[&args[..], &["--out", full.to_str().unwrap()]].concat(),
         d,
     ));
     assert!(ok, "{err}");
@@ -292,14 +306,7 @@ fn stopped_and_resumed_equal_uninterrupted(signal: &str, seed: u64, tries: usize
         let out = d.join(format!("{signal}-{k}"));
         let out_s = out.to_str().unwrap();
         let child = sandswim(
-            &[
-                "run",
-                scene_s,
-                "--out",
-                out_s,
-                "--checkpoint-every",
-                "0.0017",
-            ],
+            &[&args[..], &["--out", out_s, "--checkpoint-every", every]].concat(),
             d,
         );
         let ck = out.join("checkpoint.bin");
@@ -355,4 +362,12 @@ fn a_run_killed_with_sigkill_at_a_random_moment_resumes_to_the_same_outputs() {
 #[test]
 fn ctrl_c_writes_a_checkpoint_and_valid_partial_outputs_and_resume_completes_the_run() {
     stopped_and_resumed_equal_uninterrupted("INT", 7, 1);
+}
+
+#[test]
+fn an_rft_run_killed_with_sigkill_at_a_random_moment_resumes_to_the_same_outputs() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = root().join("configs/paper-rft.toml");
+    let args = [scene.to_str().unwrap(), "--set", "time.duration_s=1.5"];
+    stopped_and_resumed(dir.path(), &args, "0.05", "KILL", 99, 2);
 }
