@@ -63,6 +63,16 @@ fn lattice_bed(dir: &Path) -> (PathBuf, f64) {
 /// A DEM swim in the lattice: a 20 Hz wave (one cycle = 0.05 s = 5000 steps) so the robot
 /// moves grains within a short run; the active region freezes grains at rest after 2 ms.
 fn dem_scene_text(bed: &Path, surface: f64, threads: usize, duration_s: f64) -> String {
+    dem_scene_text_frames(bed, surface, threads, duration_s, 0.0)
+}
+
+fn dem_scene_text_frames(
+    bed: &Path,
+    surface: f64,
+    threads: usize,
+    duration_s: f64,
+    frames_hz: f64,
+) -> String {
     format!(
         r#"name = "ckpt-dem"
 [robot]
@@ -84,6 +94,7 @@ duration_s = {duration_s}
 dt_s = 1e-5
 [output]
 sample_hz = 2000
+frames_hz = {frames_hz}
 "#,
         bed.display(),
         surface - 0.014
@@ -261,10 +272,28 @@ fn summary_without_wall(dir: &Path) -> serde_json::Value {
     v
 }
 
+/// Every file in `dir/frames/` (name and bytes), sorted; empty without frames.
+fn frames_of(dir: &Path) -> Vec<(String, Vec<u8>)> {
+    let Ok(rd) = std::fs::read_dir(dir.join("frames")) else {
+        return Vec::new();
+    };
+    let mut v: Vec<_> = rd
+        .map(|e| e.unwrap().path())
+        .map(|p| {
+            let name = p.file_name().unwrap().to_string_lossy().into_owned();
+            (name, std::fs::read(&p).unwrap())
+        })
+        .collect();
+    v.sort();
+    v
+}
+
 fn cli_scene(dir: &Path, duration_s: f64) -> PathBuf {
     let (bed, surface) = lattice_bed(dir);
     let p = dir.join("scene.toml");
-    std::fs::write(&p, dem_scene_text(&bed, surface, 2, duration_s)).unwrap();
+    // ParaView frames every 2.5 ms: their files and collections must come out the same too
+    let text = dem_scene_text_frames(&bed, surface, 2, duration_s, 400.0);
+    std::fs::write(&p, text).unwrap();
     p
 }
 
@@ -274,7 +303,8 @@ fn stopped_and_resumed_equal_uninterrupted(signal: &str, seed: u64, tries: usize
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
     let scene = cli_scene(d, 0.03);
-    stopped_and_resumed(d, &[scene.to_str().unwrap()], "0.0017", signal, seed, tries);
+    let frames = stopped_and_resumed(d, &[scene.to_str().unwrap()], "0.0017", signal, seed, tries);
+    assert!(frames > 20, "{frames} frame files");
 }
 
 /// `run_args` (scene and overrides) run uninterrupted, then with `--checkpoint-every every`
@@ -286,7 +316,7 @@ fn stopped_and_resumed(
     signal: &str,
     seed: u64,
     tries: usize,
-) {
+) -> usize {
     let full = d.join("full");
     let t0 = Instant::now();
     let mut args = vec!["run"];
@@ -298,6 +328,7 @@ fn stopped_and_resumed(
     assert!(ok, "{err}");
     let full_s = t0.elapsed();
     let want_csv = std::fs::read(full.join("timeseries.csv")).unwrap();
+    let want_frames = frames_of(&full);
     let want_summary = summary_without_wall(&full);
     assert_eq!(want_summary["completed"], true);
 
@@ -351,7 +382,12 @@ fn stopped_and_resumed(
             c.steps
         );
         assert_eq!(summary_without_wall(&out), want_summary);
+        assert!(
+            frames_of(&out) == want_frames,
+            "frames differ after {signal} and resume"
+        );
     }
+    want_frames.len()
 }
 
 #[test]
