@@ -74,24 +74,7 @@ pub fn gains(
             coords.push((kp, dt));
         }
     }
-    let results = run_map(
-        spec.scene,
-        &base_name(spec.scene),
-        spec.set.clone(),
-        runs,
-        out,
-        opts,
-    )?;
-    let points: Vec<ServoPoint> = coords
-        .into_iter()
-        .zip(results)
-        .map(|((a, b), run)| ServoPoint {
-            a,
-            b,
-            collapsed: collapsed(&run, spec.threshold_rad),
-            run,
-        })
-        .collect();
+    let points = run_points(spec, runs, coords, out, opts)?;
     let header = [
         "kp_n_m_rad",
         "kd_n_m_s_rad",
@@ -172,24 +155,7 @@ pub fn saturation(
             coords.push((f, a));
         }
     }
-    let results = run_map(
-        spec.scene,
-        &base_name(spec.scene),
-        spec.set.clone(),
-        runs,
-        out,
-        opts,
-    )?;
-    let points: Vec<ServoPoint> = coords
-        .into_iter()
-        .zip(results)
-        .map(|((a, b), run)| ServoPoint {
-            a,
-            b,
-            collapsed: collapsed(&run, spec.threshold_rad),
-            run,
-        })
-        .collect();
+    let points = run_points(spec, runs, coords, out, opts)?;
     let demand = |p: &ServoPoint| {
         p.run
             .f("joint_amplitude_rad")
@@ -259,4 +225,32 @@ pub fn saturation(
         "servo-saturation",
     );
     Ok(points)
+}
+
+/// Runs the map's runs over the spec's scene and pairs each result with its coordinates.
+fn run_points(
+    spec: &ServoMapSpec,
+    runs: Vec<(String, Vec<String>)>,
+    coords: Vec<(f64, f64)>,
+    out: &Path,
+    opts: &SweepOptions,
+) -> Result<Vec<ServoPoint>> {
+    let results = run_map(
+        spec.scene,
+        &base_name(spec.scene),
+        spec.set.clone(),
+        runs,
+        out,
+        opts,
+    )?;
+    Ok(coords
+        .into_iter()
+        .zip(results)
+        .map(|((a, b), run)| ServoPoint {
+            a,
+            b,
+            collapsed: collapsed(&run, spec.threshold_rad),
+            run,
+        })
+        .collect())
 }
