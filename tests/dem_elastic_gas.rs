@@ -9,6 +9,7 @@
 use sandswim::math::Vector;
 use sandswim::medium::dem::particles::SplitMix64;
 use sandswim::medium::dem::{Container, DemConfig, DemWorld, ParticleState};
+use sandswim::study::stability::dem::gas_energy;
 use sandswim::Error;
 
 const D: f64 = 0.006;
@@ -46,32 +47,14 @@ fn gas(dt: Option<f64>) -> DemWorld {
     DemWorld::new(cfg, &states).unwrap()
 }
 
-/// Kinetic + elastic energy (brute force over pairs and walls).
-fn energy(w: &DemWorld) -> f64 {
-    let k = w.config().contact.k;
-    let s = w.states();
-    let mut e = w.kinetic_energy();
-    let pot = |d: f64| if d > 0.0 { 0.4 * k * d.powf(2.5) } else { 0.0 };
-    for i in 0..s.len() {
-        for j in i + 1..s.len() {
-            e += pot(s[i].radius + s[j].radius - (s[i].pos - s[j].pos).length());
-        }
-        let (p, r) = (s[i].pos, s[i].radius);
-        for x in [p.x, p.y, p.z, 0.06 - p.x, 0.06 - p.y] {
-            e += pot(r - x);
-        }
-    }
-    e
-}
-
 #[test]
 fn elastic_gas_conserves_energy_at_the_default_dt() {
     let mut w = gas(None);
-    let e0 = energy(&w);
+    let e0 = gas_energy(&w);
     let mut worst = 0.0f64;
     for _ in 0..20 {
         w.run(100).unwrap();
-        worst = worst.max((energy(&w) / e0 - 1.0).abs());
+        worst = worst.max((gas_energy(&w) / e0 - 1.0).abs());
     }
     eprintln!(
         "dt = {:.3e}: worst relative energy error {worst:.2e}",
