@@ -73,9 +73,14 @@ unsafe impl Send for Out {}
 unsafe impl Sync for Out {}
 
 impl Out {
+    /// The force and torque arrays as flat f64 (x, y, z per slot), for the intrinsics kernel.
+    pub(super) fn raw(&self) -> (*mut f64, *mut f64) {
+        (self.force as *mut f64, self.torque as *mut f64)
+    }
+
     /// Adds to slot `s`. Callers guarantee no other thread touches `s` meanwhile.
     #[inline(always)]
-    unsafe fn add(&self, s: usize, f: Vector, t: Vector) {
+    pub(super) unsafe fn add(&self, s: usize, f: Vector, t: Vector) {
         debug_assert!(s < self.len);
         *self.force.add(s) += f;
         *self.torque.add(s) += t;
@@ -91,14 +96,17 @@ fn pick(a: OverlapMax, b: OverlapMax) -> OverlapMax {
     }
 }
 
-/// Computes contact and wall forces into `p.force`/`p.torque` (overwritten).
+/// Computes contact and wall forces into `p.force`/`p.torque`: overwritten, or with `added`
+/// added to the active slots (the integrator's first half kick leaves them cleared, so the
+/// zeroing pass is skipped then).
 pub fn compute(
     p: &mut Particles,
     nl: &NeighbourList,
     ctx: &ForceCtx,
     pool: Option<&rayon::ThreadPool>,
+    added: bool,
 ) -> OverlapMax {
-    compute_with(kernel(), p, nl, ctx, pool)
+    compute_with(kernel(), p, nl, ctx, pool, added)
 }
 
 /// [`compute`] with a given build of the strip kernel.
@@ -108,6 +116,7 @@ pub fn compute_with(
     nl: &NeighbourList,
     ctx: &ForceCtx,
     pool: Option<&rayon::ThreadPool>,
+    added: bool,
 ) -> OverlapMax {
     let Particles {
         pos,
@@ -134,6 +143,7 @@ pub fn compute_with(
     // frozen particles (slots from nl.active on) keep zero force: they do not move
     let na = nl.active;
     match pool {
+        _ if added => {}
         Some(pool) => pool.install(|| {
             force[..na]
                 .par_chunks_mut(ZCHUNK)
@@ -206,7 +216,7 @@ pub fn kernel() -> Kernel {
             return |lo, hi, inp, nl, c, out| {
                 // SAFETY: AVX2 support was checked at run time just above; the caller keeps
                 // the slot-range promise of `Kernel`.
-                unsafe { strip_avx2(lo, hi, inp, nl, c, out) }
+                unsafe { super::forces_avx2::strip_avx2(lo, hi, inp, nl, c, out) }
             };
         }
     }
@@ -216,19 +226,6 @@ pub fn kernel() -> Kernel {
 /// The portable build of the kernel.
 pub fn portable_kernel() -> Kernel {
     strip_portable
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-unsafe fn strip_avx2(
-    lo: usize,
-    hi: usize,
-    inp: PairInput,
-    nl: &NeighbourList,
-    ctx: &ForceCtx,
-    out: Out,
-) -> (f64, usize) {
-    strip_body(lo, hi, inp, nl, ctx, out)
 }
 
 unsafe fn strip_portable(
@@ -318,11 +315,12 @@ fn fmin(a: f64, b: f64) -> f64 {
 }
 
 /// Friction cap slope of the `linear_nohistory` ramp (∞ = pure regularised Coulomb).
-fn ramp_slope(pp: &PairParams) -> f64 {
+/// (f64::MAX, not ∞: a non-touching pair has √δ = 0, and ∞·0 would be NaN.)
+pub(super) fn ramp_slope(pp: &PairParams) -> f64 {
     if pp.x_gt > 0.0 {
         pp.x_gt * pp.gn
     } else {
-        f64::INFINITY
+        f64::MAX
     }
 }
 
@@ -349,7 +347,7 @@ unsafe fn strip_body(
         vel,
         omega,
         radius,
-        inv_mass,
+        ..
     } = inp;
     let xg = ramp_slope(&ctx.pp);
     let mut worst = (f64::NEG_INFINITY, 0usize);
@@ -413,6 +411,30 @@ unsafe fn strip_body(
             }
         }
     }
+    wall_and_damping(lo, hi, inp, ctx, out, worst)
+}
+
+/// Walls and global damping of the particles `lo..hi`, in slot order, after their pairs;
+/// `worst` is the largest overlap so far, returned updated.
+///
+/// # Safety
+/// As for the strip kernel: no other thread touches these slots meanwhile.
+#[inline(always)]
+pub(super) unsafe fn wall_and_damping(
+    lo: usize,
+    hi: usize,
+    inp: PairInput,
+    ctx: &ForceCtx,
+    out: Out,
+    mut worst: (f64, usize),
+) -> (f64, usize) {
+    let PairInput {
+        pos,
+        vel,
+        omega,
+        radius,
+        inv_mass,
+    } = inp;
     for i in lo..hi {
         let (xi, v, ri) = (pos[i], vel[i], radius[i]);
         let (mut f, mut t) = (Vector::ZERO, Vector::ZERO);
@@ -504,8 +526,8 @@ mod tests {
         assert!(!nl.far_e.is_empty(), "periodic bed has wrapping pairs");
         let mut a = w.particles().clone();
         let mut b = a.clone();
-        let wa = compute_with(kernel(), &mut a, nl, &ctx, None);
-        let wb = compute_with(portable_kernel(), &mut b, nl, &ctx, None);
+        let wa = compute_with(kernel(), &mut a, nl, &ctx, None, false);
+        let wb = compute_with(portable_kernel(), &mut b, nl, &ctx, None, false);
         assert_eq!(wa.ratio.to_bits(), wb.ratio.to_bits());
         assert_eq!(wa.slot, wb.slot);
         let bits = |v: &[Vector]| -> Vec<u64> {
@@ -528,7 +550,7 @@ mod tests {
         let mut p = w.particles().clone();
         let cfg = w.config();
         let ctx = crate::medium::dem::ctx_of(cfg, 0.003);
-        compute(&mut p, w.neighbour_list(), &ctx, None);
+        compute(&mut p, w.neighbour_list(), &ctx, None, false);
         let total: Vector = p.force.iter().copied().sum();
         let floor = wall_reactions(&p, &ctx)[0];
         let scale: f64 = p.force.iter().map(|f| f.length()).sum();

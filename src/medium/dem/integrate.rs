@@ -1,7 +1,10 @@
 //! Velocity Verlet (kick–drift–kick) for translation and rotation of spheres.
 //!
-//! A step is `kick_drift` (half kick with the forces of the previous step, full drift),
-//! force computation (contacts, then any external forces), `kick` (second half kick). The
+//! A step is a half kick with the forces of the previous step and a full drift, force
+//! computation (contacts, then any external forces), and the second half kick. That second
+//! half kick is *owed* at the end of a step and done at the start of the next one, in the same
+//! pass as its first half kick ([`kick_drift`]: the two use the same forces); a state read at
+//! the step boundary is brought up to date with [`kick`] (the world does it). The
 //! velocity-dependent damping and friction see the half-step velocity, as in LAMMPS'
 //! `fix nve/sphere`. Gravity enters as an acceleration here, so the force arrays hold contact
 //! and external forces only (which is what wall reactions and the coupling read).
@@ -12,17 +15,48 @@ use rayon::prelude::*;
 
 const CHUNK: usize = 4096;
 
-/// Half kick + drift of the active particles (slots `0..active`; frozen ones stay at rest).
-/// Returns the largest squared displacement since `x_ref` (the positions at the last
-/// neighbour-list build).
+/// What the drift pass saw.
+#[derive(Clone, Copy, Debug)]
+pub struct Drift {
+    /// Largest squared displacement since `x_ref`.
+    pub d2: f64,
+    /// Largest squared drift speed.
+    pub vmax2: f64,
+    /// First slot whose velocity or position is not finite, if any.
+    pub bad: Option<usize>,
+}
+
+/// Half kick + drift of the active particles (slots `0..active`; frozen ones stay at rest),
+/// after the previous step's second half kick when it is `owed` (the two half kicks use the
+/// same forces, so they run in one pass over the arrays, with exactly the arithmetic of two
+/// separate passes). Clears force and torque once read (the next force pass adds into zeros:
+/// one pass over those arrays less). Displacements are measured from `x_ref` (the positions
+/// at the last neighbour-list build).
+#[allow(clippy::too_many_arguments)]
 pub fn kick_drift(
     p: &mut Particles,
     active: usize,
     x_ref: &[Vector],
     dt: f64,
     g: Vector,
+    owed: bool,
     pool: Option<&rayon::ThreadPool>,
-) -> f64 {
+) -> Drift {
+    if owed {
+        kick_drift_with::<true>(p, active, x_ref, dt, g, pool)
+    } else {
+        kick_drift_with::<false>(p, active, x_ref, dt, g, pool)
+    }
+}
+
+fn kick_drift_with<const OWED: bool>(
+    p: &mut Particles,
+    active: usize,
+    x_ref: &[Vector],
+    dt: f64,
+    g: Vector,
+    pool: Option<&rayon::ThreadPool>,
+) -> Drift {
     let h = 0.5 * dt;
     let Particles {
         pos,
@@ -34,107 +68,99 @@ pub fn kick_drift(
         inv_inertia,
         ..
     } = p;
-    let (force, torque, inv_mass, inv_inertia) =
-        (&force[..], &torque[..], &inv_mass[..], &inv_inertia[..]);
-    type C3<'a> = (
+    let (inv_mass, inv_inertia) = (&inv_mass[..], &inv_inertia[..]);
+    type C5<'a> = (
         usize,
-        ((&'a mut [Vector], &'a mut [Vector]), &'a mut [Vector]),
+        (
+            (
+                ((&'a mut [Vector], &'a mut [Vector]), &'a mut [Vector]),
+                &'a mut [Vector],
+            ),
+            &'a mut [Vector],
+        ),
     );
-    let chunk = |(ch, ((xc, vc), wc)): C3| {
-        let mut worst = 0.0f64;
+    let chunk = |(ch, ((((xc, vc), wc), fc), tc)): C5| {
+        let (mut d2, mut vmax2) = (0.0f64, 0.0f64);
+        // NaN/inf anywhere in v, ω or x makes this sum non-finite (x enters times 0: 0 when
+        // finite, NaN otherwise); branch-free, so the loop vectorises; the rare bad chunk is
+        // searched afterwards
+        let mut acc = 0.0f64;
         for k in 0..xc.len() {
             let i = ch * CHUNK + k;
-            vc[k] += h * (force[i] * inv_mass[i] + g);
-            wc[k] += h * inv_inertia[i] * torque[i];
+            let a = fc[k] * inv_mass[i] + g;
+            let hb = h * inv_inertia[i];
+            if OWED {
+                vc[k] += h * a;
+                wc[k] += hb * tc[k];
+            }
+            vc[k] += h * a;
+            wc[k] += hb * tc[k];
             xc[k] += dt * vc[k];
-            worst = worst.max((xc[k] - x_ref[i]).length_squared());
+            fc[k] = Vector::ZERO;
+            tc[k] = Vector::ZERO;
+            let v2 = vc[k].length_squared();
+            let x = xc[k];
+            acc += v2 + wc[k].length_squared() + 0.0 * (x.x + x.y + x.z);
+            vmax2 = vmax2.max(v2);
+            d2 = d2.max((xc[k] - x_ref[i]).length_squared());
         }
-        worst
+        let bad = if acc.is_finite() {
+            None
+        } else {
+            // (none when only a square overflowed: the speed check reports that)
+            (0..xc.len())
+                .find(|&k| !(vc[k].is_finite() && wc[k].is_finite() && xc[k].is_finite()))
+                .map(|k| ch * CHUNK + k)
+        };
+        Drift { d2, vmax2, bad }
+    };
+    let join = |a: Drift, b: Drift| Drift {
+        d2: a.d2.max(b.d2),
+        vmax2: a.vmax2.max(b.vmax2),
+        bad: match (a.bad, b.bad) {
+            (Some(x), Some(y)) => Some(x.min(y)),
+            (x, y) => x.or(y),
+        },
+    };
+    let none = Drift {
+        d2: 0.0,
+        vmax2: 0.0,
+        bad: None,
     };
     let (pos, vel, omega) = (&mut pos[..active], &mut vel[..active], &mut omega[..active]);
+    let (force, torque) = (&mut force[..active], &mut torque[..active]);
     match pool {
         Some(pool) => pool.install(|| {
             pos.par_chunks_mut(CHUNK)
                 .zip(vel.par_chunks_mut(CHUNK))
                 .zip(omega.par_chunks_mut(CHUNK))
+                .zip(force.par_chunks_mut(CHUNK))
+                .zip(torque.par_chunks_mut(CHUNK))
                 .enumerate()
                 .map(chunk)
-                .reduce(|| 0.0, f64::max)
+                .reduce(|| none, join)
         }),
         None => pos
             .chunks_mut(CHUNK)
             .zip(vel.chunks_mut(CHUNK))
             .zip(omega.chunks_mut(CHUNK))
+            .zip(force.chunks_mut(CHUNK))
+            .zip(torque.chunks_mut(CHUNK))
             .enumerate()
             .map(chunk)
-            .fold(0.0, f64::max),
+            .fold(none, join),
     }
 }
 
-/// Second half kick of the active particles (slots `0..active`). Returns the largest squared
-/// speed and the first slot whose state is not finite (NaN/inf), if any.
-pub fn kick(
-    p: &mut Particles,
-    active: usize,
-    dt: f64,
-    g: Vector,
-    pool: Option<&rayon::ThreadPool>,
-) -> (f64, Option<usize>) {
+/// Second half kick of the active particles (slots `0..active`), on its own: what
+/// [`kick_drift`] does first when the kick is owed, for a state that must be read at the step
+/// boundary (bitwise the same arithmetic).
+pub fn kick(p: &mut Particles, active: usize, dt: f64, g: Vector) {
     let h = 0.5 * dt;
-    let Particles {
-        pos,
-        vel,
-        omega,
-        force,
-        torque,
-        inv_mass,
-        inv_inertia,
-        ..
-    } = p;
-    let (pos, force, torque, inv_mass, inv_inertia) = (
-        &pos[..],
-        &force[..],
-        &torque[..],
-        &inv_mass[..],
-        &inv_inertia[..],
-    );
-    let chunk = |(ch, (vc, wc)): (usize, (&mut [Vector], &mut [Vector]))| {
-        let mut vmax2 = 0.0f64;
-        let mut bad = None;
-        for k in 0..vc.len() {
-            let i = ch * CHUNK + k;
-            vc[k] += h * (force[i] * inv_mass[i] + g);
-            wc[k] += h * inv_inertia[i] * torque[i];
-            let v2 = vc[k].length_squared();
-            let ok = v2.is_finite() && wc[k].is_finite() && pos[i].is_finite();
-            if !ok && bad.is_none() {
-                bad = Some(i);
-            }
-            vmax2 = vmax2.max(v2);
-        }
-        (vmax2, bad)
-    };
-    let join = |a: (f64, Option<usize>), b: (f64, Option<usize>)| {
-        let bad = match (a.1, b.1) {
-            (Some(x), Some(y)) => Some(x.min(y)),
-            (x, y) => x.or(y),
-        };
-        (a.0.max(b.0), bad)
-    };
-    let (vel, omega) = (&mut vel[..active], &mut omega[..active]);
-    match pool {
-        Some(pool) => pool.install(|| {
-            vel.par_chunks_mut(CHUNK)
-                .zip(omega.par_chunks_mut(CHUNK))
-                .enumerate()
-                .map(chunk)
-                .reduce(|| (0.0, None), join)
-        }),
-        None => vel
-            .chunks_mut(CHUNK)
-            .zip(omega.chunks_mut(CHUNK))
-            .enumerate()
-            .map(chunk)
-            .fold((0.0, None), join),
+    for i in 0..active {
+        let a = p.force[i] * p.inv_mass[i] + g;
+        let hb = h * p.inv_inertia[i];
+        p.vel[i] += h * a;
+        p.omega[i] += hb * p.torque[i];
     }
 }

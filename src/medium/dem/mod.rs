@@ -16,6 +16,7 @@ pub mod bench;
 pub mod contact;
 pub mod container;
 pub mod forces;
+pub mod forces_avx2;
 pub mod grid;
 pub mod integrate;
 pub mod lammps;
@@ -109,6 +110,12 @@ pub struct DemWorld {
     frozen_contacts: u64,
     /// Sum over finished steps of the active fraction.
     active_sum: f64,
+    /// The first half kick cleared the active slots' forces after using them (true from
+    /// `begin_step` to `compute_forces`, which then skips its zeroing pass).
+    forces_cleared: bool,
+    /// The second half kick of the last finished step is still to be applied (see
+    /// [`finish_step`](Self::finish_step)).
+    kick_owed: bool,
 }
 
 impl DemWorld {
@@ -184,6 +191,8 @@ impl DemWorld {
             since_activity: 0,
             touched_frozen: Vec::new(),
             frozen_contacts: 0,
+            forces_cleared: false,
+            kick_owed: false,
             active_sum: 0.0,
         };
         w.rebuild()?;
@@ -235,28 +244,35 @@ impl DemWorld {
     /// some particle moved more than skin/2 since the last one.
     pub fn begin_step(&mut self) -> Result<()> {
         let g = self.g();
-        let d2 = integrate::kick_drift(
+        let owed = std::mem::take(&mut self.kick_owed);
+        let drift = integrate::kick_drift(
             &mut self.p,
             self.nl.active,
             &self.x_ref,
             self.dt,
             g,
+            owed,
             self.pool.as_ref(),
         );
-        if !d2.is_finite() || d2 > 0.25 * self.skin * self.skin {
-            if !d2.is_finite() {
-                // the kick check of the last step missed it only if forces went non-finite
-                let id = (0..self.p.len())
-                    .find(|&i| !self.p.pos[i].is_finite())
-                    .map_or(0, |i| self.p.id[i]);
-                return Err(watchdog::non_finite(
-                    self.step,
-                    self.time,
-                    id,
-                    self.dt,
-                    &self.dt_info,
-                ));
-            }
+        self.forces_cleared = true;
+        let (step, time, dt, info) = (self.step, self.time, self.dt, &self.dt_info);
+        if let Some(s) = drift.bad {
+            return Err(watchdog::non_finite(step, time, self.p.id[s], dt, info));
+        }
+        // the drift just done is that of step `step + 1`
+        let frac = self.cfg.watchdog.max_step_fraction;
+        let (next, t_next) = (step + 1, time + dt);
+        watchdog::check_step_motion(
+            &self.p,
+            drift.vmax2,
+            self.r_min,
+            frac,
+            next,
+            t_next,
+            dt,
+            info,
+        )?;
+        if drift.d2 > 0.25 * self.skin * self.skin {
             self.rebuild()?;
         }
         Ok(())
@@ -265,7 +281,8 @@ impl DemWorld {
     /// Contact and wall forces at the drifted positions (overwrites external forces).
     pub fn compute_forces(&mut self) -> Result<()> {
         let ctx = ctx_of(&self.cfg, self.r_min);
-        let worst = forces::compute(&mut self.p, &self.nl, &ctx, self.pool.as_ref());
+        let cleared = std::mem::take(&mut self.forces_cleared);
+        let worst = forces::compute(&mut self.p, &self.nl, &ctx, self.pool.as_ref(), cleared);
         self.last_overlap = worst;
         if worst.ratio.is_nan() || worst.ratio > self.cfg.watchdog.max_overlap {
             return Err(watchdog::overlap(
@@ -315,32 +332,22 @@ impl DemWorld {
         self.p.torque[s] += (r - pos).cross(f);
     }
 
-    /// Second half kick, then the watchdog.
+    /// Ends a step: the second half kick is owed to the next [`begin_step`](Self::begin_step)
+    /// (one pass over the particles for both; readers at the step boundary see the kicked
+    /// state, see [`synced`](Self::synced)), then the watchdog's periodic checks. Speeds and
+    /// finiteness are checked in that next pass, with this step's number.
     pub fn finish_step(&mut self) -> Result<()> {
-        let g = self.g();
-        let (vmax2, bad) =
-            integrate::kick(&mut self.p, self.nl.active, self.dt, g, self.pool.as_ref());
+        self.kick_owed = true;
         self.step += 1;
         self.time += self.dt;
         self.active_sum += self.active_fraction();
-        if let Some(s) = bad {
-            return Err(watchdog::non_finite(
-                self.step,
-                self.time,
-                self.p.id[s],
-                self.dt,
-                &self.dt_info,
-            ));
-        }
         let (step, time, dt, info) = (self.step, self.time, self.dt, &self.dt_info);
-        let frac = self.cfg.watchdog.max_step_fraction;
-        watchdog::check_step_motion(&self.p, vmax2, self.r_min, frac, step, time, dt, info)?;
         if self
             .step
             .is_multiple_of(self.cfg.watchdog.check_every.max(1))
         {
             self.domain.check(&self.p, step, time, dt, info)?;
-            let ke = self.p.kinetic_energy();
+            let ke = self.kinetic_energy();
             let reference = self.ke_ref.max(self.ke_floor);
             if ke > self.cfg.watchdog.ke_growth * reference {
                 return Err(watchdog::energy(
@@ -356,6 +363,26 @@ impl DemWorld {
             self.ke_ref = ke;
         }
         Ok(())
+    }
+
+    /// The particle arrays with any owed half kick applied (a copy then; a borrow otherwise):
+    /// the state at the end of the last step.
+    pub fn synced(&self) -> std::borrow::Cow<'_, Particles> {
+        if self.kick_owed {
+            let mut p = self.p.clone();
+            integrate::kick(&mut p, self.nl.active, self.dt, self.g());
+            std::borrow::Cow::Owned(p)
+        } else {
+            std::borrow::Cow::Borrowed(&self.p)
+        }
+    }
+
+    /// Applies an owed half kick now (before anything that changes how it would be done).
+    fn sync(&mut self) {
+        if std::mem::take(&mut self.kick_owed) {
+            let g = self.g();
+            integrate::kick(&mut self.p, self.nl.active, self.dt, g);
+        }
     }
 
     /// The active-region update (see [`activity`]): every `update_every_steps` calls (and at
@@ -436,7 +463,9 @@ impl DemWorld {
     /// Everything else (container, contact law, dt limits, domain) comes from the scene.
     pub fn save_state(&self, w: &mut Vec<u8>) {
         use crate::binio::Writer;
-        let p = &self.p;
+        // the state at the step boundary (an owed half kick applied: resuming then does it as
+        // a separate pass, with the same arithmetic)
+        let p = &*self.synced();
         let v = |x: Vector| [x.x, x.y, x.z];
         w.put_u64(p.len() as u64);
         for s in 0..p.len() {
@@ -588,6 +617,8 @@ impl DemWorld {
         }
         self.rest_time = rest_time;
         self.anchor = anchor;
+        self.forces_cleared = false;
+        self.kick_owed = false;
         self.touched_frozen = touched;
         self.dt = dt;
         self.time = time;
@@ -640,25 +671,42 @@ impl DemWorld {
 
     /// Total force each wall exerts on the particles: floor, x−, x+, y−, y+.
     pub fn wall_reactions(&self) -> [Vector; 5] {
-        forces::wall_reactions(&self.p, &self.ctx())
+        forces::wall_reactions(&self.synced(), &self.ctx())
+    }
+
+    /// Velocity and angular velocity of slot `s`, an owed half kick included.
+    fn synced_velocity(&self, s: usize) -> (Vector, Vector) {
+        let p = &self.p;
+        if self.kick_owed && s < self.nl.active {
+            let h = 0.5 * self.dt;
+            let a = p.force[s] * p.inv_mass[s] + self.g();
+            let hb = h * p.inv_inertia[s];
+            (p.vel[s] + h * a, p.omega[s] + hb * p.torque[s])
+        } else {
+            (p.vel[s], p.omega[s])
+        }
     }
 
     pub fn particle(&self, id: u32) -> ParticleView {
         let s = self.p.slot_of[id as usize] as usize;
+        let (vel, omega) = self.synced_velocity(s);
         ParticleView {
             id,
             pos: self.p.pos[s],
-            vel: self.p.vel[s],
-            omega: self.p.omega[s],
+            vel,
+            omega,
             radius: self.p.radius[s],
             mass: self.p.mass(s),
         }
     }
     /// States in id order.
     pub fn states(&self) -> Vec<ParticleState> {
-        self.p.states()
+        self.synced().states()
     }
-    /// Raw arrays (slot order; `particles().id[slot]` is the id).
+    /// Raw arrays (slot order; `particles().id[slot]` is the id). Between steps `vel` and
+    /// `omega` lack the owed second half kick (they are the mid-step velocities the forces
+    /// saw); [`synced`](Self::synced), [`states`](Self::states) and
+    /// [`particle`](Self::particle) include it.
     pub fn particles(&self) -> &Particles {
         &self.p
     }
@@ -676,6 +724,8 @@ impl DemWorld {
         if !(dt > 0.0 && dt.is_finite()) {
             return Err(Error::input(format!("DEM dt = {dt} must be positive")));
         }
+        // the owed half kick belongs to the old step
+        self.sync();
         self.dt = dt;
         Ok(())
     }
@@ -698,8 +748,15 @@ impl DemWorld {
     pub fn set_damping(&mut self, gamma: f64) {
         self.cfg.damping = gamma;
     }
+    /// Kinetic energy at the end of the last step (owed half kick included).
     pub fn kinetic_energy(&self) -> f64 {
-        self.p.kinetic_energy()
+        let p = &self.p;
+        (0..p.len())
+            .map(|s| {
+                let (v, w) = self.synced_velocity(s);
+                0.5 * (v.length_squared() / p.inv_mass[s] + w.length_squared() / p.inv_inertia[s])
+            })
+            .sum()
     }
     /// The region the watchdog keeps the particles in (its `ceiling`).
     pub fn domain(&self) -> &watchdog::Domain {

@@ -1,0 +1,257 @@
+//! The AVX2 build of the strip kernel, written with intrinsics.
+//!
+//! The generic kernel (`forces::strip_body`) gathers each lane's particle data into lane arrays
+//! and lets LLVM vectorise the law; it did, but spent most of its instructions spilling those
+//! arrays to the stack and reloading them (≈ 370 of ≈ 1350 instructions of the loop touched the
+//! stack; the law itself was ≈ 115). Here the gathers are explicit 4×3 transposes straight into
+//! registers, the law runs on `__m256d`, and the results are transposed back and added to memory
+//! lane by lane in the generic kernel's order.
+//!
+//! **Bitwise the same as the generic kernel**: every lane executes the same IEEE operations in
+//! the same order as `forces::pair_law` (no fused multiply-add; `max_pd(a, b)` is exactly
+//! `if a > b { a } else { b }` and `min_pd` likewise), the reaction and torque arithmetic is
+//! the same, and memory is updated in the same lane order. The unit test in forces.rs checks it.
+
+#![cfg(target_arch = "x86_64")]
+
+use super::forces::{wall_and_damping, ForceCtx, Out, PairInput, FAR_SHIFT};
+use super::grid::{NeighbourList, ONE_SIDED, SLOT_BITS, SLOT_MASK};
+use crate::math::Vector;
+use std::arch::x86_64::*;
+
+// The gathers read a `Vector` as three consecutive f64.
+const _: () = assert!(std::mem::size_of::<Vector>() == 24);
+
+/// Loads `v[idx[l]]` for the four lanes as (x, y, z) registers.
+#[inline(always)]
+unsafe fn gather3(v: *const f64, idx: [usize; 4]) -> (__m256d, __m256d, __m256d) {
+    let p = |l: usize| v.add(3 * idx[l]);
+    let a0 = _mm_loadu_pd(p(0));
+    let a1 = _mm_loadu_pd(p(1));
+    let a2 = _mm_loadu_pd(p(2));
+    let a3 = _mm_loadu_pd(p(3));
+    let t0 = _mm256_insertf128_pd::<1>(_mm256_castpd128_pd256(a0), a2); // x0 y0 x2 y2
+    let t1 = _mm256_insertf128_pd::<1>(_mm256_castpd128_pd256(a1), a3); // x1 y1 x3 y3
+    let x = _mm256_unpacklo_pd(t0, t1);
+    let y = _mm256_unpackhi_pd(t0, t1);
+    let z01 = _mm_loadh_pd(_mm_load_sd(p(0).add(2)), p(1).add(2));
+    let z23 = _mm_loadh_pd(_mm_load_sd(p(2).add(2)), p(3).add(2));
+    let z = _mm256_insertf128_pd::<1>(_mm256_castpd128_pd256(z01), z23);
+    (x, y, z)
+}
+
+/// Loads `v[idx[l]]` of a scalar array for the four lanes.
+#[inline(always)]
+unsafe fn gather1(v: *const f64, idx: [usize; 4]) -> __m256d {
+    let lo = _mm_loadh_pd(_mm_load_sd(v.add(idx[0])), v.add(idx[1]));
+    let hi = _mm_loadh_pd(_mm_load_sd(v.add(idx[2])), v.add(idx[3]));
+    _mm256_insertf128_pd::<1>(_mm256_castpd128_pd256(lo), hi)
+}
+
+/// Lane-major view of (x, y, z) registers: `xy[l]` holds lane l's (x, y), `z[l]` (in the low
+/// half) its z.
+struct Lanes {
+    xy: [__m128d; 4],
+    z: [__m128d; 4],
+}
+
+#[inline(always)]
+unsafe fn lanes(x: __m256d, y: __m256d, z: __m256d) -> Lanes {
+    let lo = _mm256_unpacklo_pd(x, y); // x0 y0 x2 y2
+    let hi = _mm256_unpackhi_pd(x, y); // x1 y1 x3 y3
+    let z01 = _mm256_castpd256_pd128(z);
+    let z23 = _mm256_extractf128_pd::<1>(z);
+    Lanes {
+        xy: [
+            _mm256_castpd256_pd128(lo),
+            _mm256_castpd256_pd128(hi),
+            _mm256_extractf128_pd::<1>(lo),
+            _mm256_extractf128_pd::<1>(hi),
+        ],
+        z: [
+            z01,
+            _mm_unpackhi_pd(z01, z01),
+            z23,
+            _mm_unpackhi_pd(z23, z23),
+        ],
+    }
+}
+
+/// `v[s] += lane l` (or `−=` with `sub`), component by component like `Vector += Vector`.
+#[inline(always)]
+unsafe fn add_lane(v: *mut f64, s: usize, a: &Lanes, l: usize, sub: bool) {
+    let p = v.add(3 * s);
+    let (xy, z) = (_mm_loadu_pd(p), _mm_load_sd(p.add(2)));
+    let (xy, z) = if sub {
+        (_mm_sub_pd(xy, a.xy[l]), _mm_sub_sd(z, a.z[l]))
+    } else {
+        (_mm_add_pd(xy, a.xy[l]), _mm_add_sd(z, a.z[l]))
+    };
+    _mm_storeu_pd(p, xy);
+    _mm_store_sd(p.add(2), z);
+}
+
+/// The strip kernel (see `forces::Kernel`), AVX2 build.
+///
+/// # Safety
+/// The CPU must support AVX2; the caller keeps the slot-range promise of `forces::Kernel`.
+#[target_feature(enable = "avx2")]
+pub unsafe fn strip_avx2(
+    lo: usize,
+    hi: usize,
+    inp: PairInput,
+    nl: &NeighbourList,
+    ctx: &ForceCtx,
+    out: Out,
+) -> (f64, usize) {
+    let pos = inp.pos.as_ptr() as *const f64;
+    let vel = inp.vel.as_ptr() as *const f64;
+    let omega = inp.omega.as_ptr() as *const f64;
+    let radius = inp.radius.as_ptr();
+    let (force, torque) = out.raw();
+    // the shift table as three coordinate arrays, gathered like particle data
+    let sx: [f64; 10] = std::array::from_fn(|s| ctx.shifts[s].x);
+    let sy: [f64; 10] = std::array::from_fn(|s| ctx.shifts[s].y);
+    let sz: [f64; 10] = std::array::from_fn(|s| ctx.shifts[s].z);
+    let pp = &ctx.pp;
+    let k = _mm256_set1_pd(pp.k);
+    let gn = _mm256_set1_pd(pp.gn);
+    let mu = _mm256_set1_pd(pp.mu);
+    let v_reg = _mm256_set1_pd(pp.v_reg);
+    let xg = _mm256_set1_pd(super::forces::ramp_slope(pp));
+    let zero = _mm256_setzero_pd();
+    let half = _mm256_set1_pd(0.5);
+    let one = _mm256_set1_pd(1.0);
+    let sign = _mm256_set1_pd(-0.0);
+    let mut worst = (f64::NEG_INFINITY, 0usize);
+    let pad = FAR_SHIFT << SLOT_BITS;
+    let (k0, k1) = (nl.start[lo] as usize, nl.start[hi] as usize);
+    let (entries, pair_i) = (&nl.entries[k0..k1], &nl.pair_i[k0..k1]);
+    let mut g = 0;
+    while g < entries.len() {
+        let n = (entries.len() - g).min(4);
+        let e: [u32; 4] = std::array::from_fn(|l| if l < n { entries[g + l] } else { pad });
+        let i: [usize; 4] = std::array::from_fn(|l| if l < n { pair_i[g + l] as usize } else { 0 });
+        let j: [usize; 4] = std::array::from_fn(|l| (e[l] & SLOT_MASK) as usize);
+        let s: [usize; 4] = std::array::from_fn(|l| (e[l] >> SLOT_BITS) as usize);
+
+        let (pix, piy, piz) = gather3(pos, i);
+        let (pjx, pjy, pjz) = gather3(pos, j);
+        let (shx, shy, shz) = (
+            gather1(sx.as_ptr(), s),
+            gather1(sy.as_ptr(), s),
+            gather1(sz.as_ptr(), s),
+        );
+        let dx = _mm256_sub_pd(_mm256_sub_pd(pix, shx), pjx);
+        let dy = _mm256_sub_pd(_mm256_sub_pd(piy, shy), pjy);
+        let dz = _mm256_sub_pd(_mm256_sub_pd(piz, shz), pjz);
+        let ri = gather1(radius, i);
+        let rj = gather1(radius, j);
+
+        // pair_law, operation for operation
+        let d2 = _mm256_add_pd(
+            _mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy)),
+            _mm256_mul_pd(dz, dz),
+        );
+        let dist = _mm256_sqrt_pd(d2);
+        let inv = _mm256_div_pd(one, dist);
+        let (nx, ny, nz) = (
+            _mm256_mul_pd(dx, inv),
+            _mm256_mul_pd(dy, inv),
+            _mm256_mul_pd(dz, inv),
+        );
+        let delta = _mm256_sub_pd(_mm256_add_pd(ri, rj), dist);
+        let dp = _mm256_max_pd(delta, zero);
+        let h = _mm256_mul_pd(half, dp);
+        let ai = _mm256_sub_pd(ri, h);
+        let aj = _mm256_sub_pd(rj, h);
+        let (wix, wiy, wiz) = gather3(omega, i);
+        let (wjx, wjy, wjz) = gather3(omega, j);
+        let sxv = _mm256_add_pd(_mm256_mul_pd(ai, wix), _mm256_mul_pd(aj, wjx));
+        let syv = _mm256_add_pd(_mm256_mul_pd(ai, wiy), _mm256_mul_pd(aj, wjy));
+        let szv = _mm256_add_pd(_mm256_mul_pd(ai, wiz), _mm256_mul_pd(aj, wjz));
+        let (vix, viy, viz) = gather3(vel, i);
+        let (vjx, vjy, vjz) = gather3(vel, j);
+        let vx = _mm256_sub_pd(
+            _mm256_sub_pd(vix, vjx),
+            _mm256_sub_pd(_mm256_mul_pd(syv, nz), _mm256_mul_pd(szv, ny)),
+        );
+        let vy = _mm256_sub_pd(
+            _mm256_sub_pd(viy, vjy),
+            _mm256_sub_pd(_mm256_mul_pd(szv, nx), _mm256_mul_pd(sxv, nz)),
+        );
+        let vz = _mm256_sub_pd(
+            _mm256_sub_pd(viz, vjz),
+            _mm256_sub_pd(_mm256_mul_pd(sxv, ny), _mm256_mul_pd(syv, nx)),
+        );
+        let vn = _mm256_add_pd(
+            _mm256_add_pd(_mm256_mul_pd(vx, nx), _mm256_mul_pd(vy, ny)),
+            _mm256_mul_pd(vz, nz),
+        );
+        let tx = _mm256_sub_pd(vx, _mm256_mul_pd(vn, nx));
+        let ty = _mm256_sub_pd(vy, _mm256_mul_pd(vn, ny));
+        let tz = _mm256_sub_pd(vz, _mm256_mul_pd(vn, nz));
+        let vt2 = _mm256_add_pd(
+            _mm256_add_pd(_mm256_mul_pd(tx, tx), _mm256_mul_pd(ty, ty)),
+            _mm256_mul_pd(tz, tz),
+        );
+        let sq = _mm256_sqrt_pd(dp);
+        let fnm = _mm256_max_pd(
+            _mm256_mul_pd(
+                sq,
+                _mm256_sub_pd(_mm256_mul_pd(k, dp), _mm256_mul_pd(gn, vn)),
+            ),
+            zero,
+        );
+        let c = _mm256_min_pd(
+            _mm256_div_pd(
+                _mm256_mul_pd(mu, fnm),
+                _mm256_max_pd(_mm256_sqrt_pd(vt2), v_reg),
+            ),
+            _mm256_mul_pd(xg, sq),
+        );
+        let mc = _mm256_xor_pd(c, sign); // −c, exact
+        let (fx, fy, fz) = (
+            _mm256_mul_pd(mc, tx),
+            _mm256_mul_pd(mc, ty),
+            _mm256_mul_pd(mc, tz),
+        );
+        let f_x = _mm256_add_pd(_mm256_mul_pd(fnm, nx), fx);
+        let f_y = _mm256_add_pd(_mm256_mul_pd(fnm, ny), fy);
+        let f_z = _mm256_add_pd(_mm256_mul_pd(fnm, nz), fz);
+        let c_x = _mm256_sub_pd(_mm256_mul_pd(ny, fz), _mm256_mul_pd(nz, fy));
+        let c_y = _mm256_sub_pd(_mm256_mul_pd(nz, fx), _mm256_mul_pd(nx, fz));
+        let c_z = _mm256_sub_pd(_mm256_mul_pd(nx, fy), _mm256_mul_pd(ny, fx));
+        // torques −(r − h)·c on each partner (r − h is ai / aj, computed the same way)
+        let mai = _mm256_xor_pd(ai, sign);
+        let maj = _mm256_xor_pd(aj, sign);
+        let ti = lanes(
+            _mm256_mul_pd(mai, c_x),
+            _mm256_mul_pd(mai, c_y),
+            _mm256_mul_pd(mai, c_z),
+        );
+        let tj = lanes(
+            _mm256_mul_pd(maj, c_x),
+            _mm256_mul_pd(maj, c_y),
+            _mm256_mul_pd(maj, c_z),
+        );
+        let f = lanes(f_x, f_y, f_z);
+        let mut dl = [0.0f64; 4];
+        _mm256_storeu_pd(dl.as_mut_ptr(), delta);
+        // `out.add(i, f, ti)` then, unless one-sided, `out.add(j, −f, tj)`, lane by lane
+        // (x − y is bitwise x + (−y))
+        for l in 0..n {
+            add_lane(force, i[l], &f, l, false);
+            add_lane(torque, i[l], &ti, l, false);
+            if e[l] & ONE_SIDED == 0 {
+                add_lane(force, j[l], &f, l, true);
+                add_lane(torque, j[l], &tj, l, false);
+            }
+            if dl[l] > worst.0 {
+                worst = (dl[l], i[l]);
+            }
+        }
+        g += 4;
+    }
+    wall_and_damping(lo, hi, inp, ctx, out, worst)
+}
