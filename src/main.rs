@@ -57,11 +57,17 @@ enum Command {
     Bench(BenchCmd),
     /// Fit the RFT law's coefficients to DEM rod drags; write the coefficient file and a plot.
     CalibrateRft {
-        /// Calibration spec (TOML): bed, rod, drag angles and depths.
-        spec: PathBuf,
+        /// Calibration spec (TOML): bed, rod, drag angles and depths (not with --refit).
+        spec: Option<PathBuf>,
         /// Coefficient file to write (TOML); the plot goes next to it (.svg, .png).
         #[arg(long)]
         out: PathBuf,
+        /// Fit again to the [[data]] of this coefficient file instead of running drags.
+        #[arg(long, conflicts_with = "spec")]
+        refit: Option<PathBuf>,
+        /// The law to fit: "area" (per-area, on surface elements) or "rod" (per length).
+        #[arg(long, default_value = "area")]
+        form: sandswim::study::rft_calibrate::Form,
     },
     /// Run a parameter sweep (one run per point, a table and a plot), or merge shard tables.
     Sweep(SweepArgs),
@@ -248,7 +254,12 @@ fn dispatch(cmd: Command) -> sandswim::Result<()> {
         }
         Command::Bed(a) => cli_dem::run_bed(&a),
         Command::Sweep(a) => sweep(a),
-        Command::CalibrateRft { spec, out } => calibrate_rft(&spec, &out),
+        Command::CalibrateRft {
+            spec,
+            out,
+            refit,
+            form,
+        } => calibrate_rft(spec.as_deref(), refit.as_deref(), &out, form),
         Command::Tradeoff {
             study,
             out,
@@ -281,30 +292,72 @@ fn interrupt_flag() -> Arc<AtomicBool> {
     interrupt
 }
 
-fn calibrate_rft(spec: &std::path::Path, out: &std::path::Path) -> sandswim::Result<()> {
-    use sandswim::study::rft_calibrate::{calibrate, LoadedSpec};
-    let l = LoadedSpec::load(spec)?;
-    eprintln!(
-        "sandswim: calibrating RFT from {} ({} drags), coefficients to {}",
-        spec.display(),
-        l.rods().len(),
-        out.display()
-    );
-    let c = calibrate(&l, out)?;
-    let (law, s) = (c.fit.law, c.fit.sigma);
+fn calibrate_rft(
+    spec: Option<&std::path::Path>,
+    refit: Option<&std::path::Path>,
+    out: &std::path::Path,
+    form: sandswim::study::rft_calibrate::Form,
+) -> sandswim::Result<()> {
+    use sandswim::medium::rft::{Law, LawUncertainty};
+    use sandswim::study::rft_calibrate::{calibrate, refit as refit_file, LoadedSpec};
+    let c = match (spec, refit) {
+        (_, Some(file)) => {
+            eprintln!(
+                "sandswim: refitting RFT ({form:?} form) to the data of {}, coefficients to {}",
+                file.display(),
+                out.display()
+            );
+            refit_file(file, out, form)?
+        }
+        (Some(spec), None) => {
+            let l = LoadedSpec::load(spec)?;
+            eprintln!(
+                "sandswim: calibrating RFT ({form:?} form) from {} ({} drags), coefficients to {}",
+                spec.display(),
+                l.rods().len(),
+                out.display()
+            );
+            calibrate(&l, out, form)?
+        }
+        (None, None) => {
+            return Err(sandswim::Error::input(
+                "calibrate-rft: give SPEC.toml (run drags) or --refit FILE.toml (fit its data)",
+            ))
+        }
+    };
+    let coeffs = match (c.fit.law, c.fit.sigma) {
+        (Law::Area(law), LawUncertainty::Area(s)) => format!(
+            "C_S = {:.4e} ± {:.1e} N/m³, C_F = {:.4e} ± {:.1e} N/m³, γ₀ = {:.3} ± {:.3}",
+            law.c_s_n_m3, s.c_s_n_m3, law.c_f_n_m3, s.c_f_n_m3, law.gamma0, s.gamma0
+        ),
+        (Law::Rod(l), LawUncertainty::Rod(s)) => format!(
+            "per length at {} m: C_S⊥ = {:.3} ± {:.3} N/m, C_F⊥ = {:.3} ± {:.3} N/m, \
+             γ₀ = {:.3} ± {:.3}, p⊥ = {:.3} ± {:.3};\n  C_F∥ = {:.3} ± {:.3} N/m, \
+             C_S∥ = {:.3} ± {:.3} N/m, p∥ = {:.3} ± {:.3}",
+            l.reference_depth_m,
+            l.c_s_perp_n_m,
+            s.c_s_perp_n_m,
+            l.c_f_perp_n_m,
+            s.c_f_perp_n_m,
+            l.gamma0,
+            s.gamma0,
+            l.depth_exponent_perp,
+            s.depth_exponent_perp,
+            l.c_f_par_n_m,
+            s.c_f_par_n_m,
+            l.c_s_par_n_m,
+            s.c_s_par_n_m,
+            l.depth_exponent_par,
+            s.depth_exponent_par
+        ),
+        _ => unreachable!("a fit's uncertainty has its law's form"),
+    };
     println!(
-        "done: {} drags in a {}-particle bed, {:.0} s wall\n  C_S = {:.4e} ± {:.1e} N/m³, \
-         C_F = {:.4e} ± {:.1e} N/m³, γ₀ = {:.3} ± {:.3}\n  residual rms {:.4} N\n  \
+        "done: {} points ({}-particle bed), {:.0} s wall\n  {coeffs}\n  residual rms {:.4} N\n  \
          coefficients: {}",
         c.measured.len(),
         c.particles,
         c.wall_s,
-        law.c_s_n_m3,
-        s.c_s_n_m3,
-        law.c_f_n_m3,
-        s.c_f_n_m3,
-        law.gamma0,
-        s.gamma0,
         c.fit.residual_rms_n,
         out.display()
     );

@@ -448,16 +448,20 @@ fn medium(scene: &LoadedScene, bed: Option<&Bed>, robot: &RobotBody) -> Result<B
             surface_height_m,
             element_size_m,
             shield_gap_m,
+            rod_slices,
             ..
         } => {
             let file = CoefficientFile::load(&scene.resolve(coefficients))
                 .map_err(|e| prefix_input(e, &scene.source))?;
-            Box::new(RftMedium::with_shield_gap(
-                file.law,
-                *surface_height_m,
-                *element_size_m,
-                *shield_gap_m,
-            )?)
+            Box::new(
+                RftMedium::with_shield_gap(
+                    file.law,
+                    *surface_height_m,
+                    *element_size_m,
+                    *shield_gap_m,
+                )?
+                .with_rod_slices(*rod_slices)?,
+            )
         }
         MediumSection::Dem { .. } => {
             let bed = bed.ok_or_else(|| Error::input("DEM scene without a bed"))?;

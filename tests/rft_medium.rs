@@ -284,7 +284,7 @@ fn committed_coefficients_are_dissipative() {
     .unwrap();
     for k in 0..=900 {
         let s = (k as f64 * 0.1).to_radians().sin();
-        let (par, perp) = f.law.stresses(s);
+        let (par, perp) = f.law.area().unwrap().stresses(s);
         assert!(
             par >= 0.0 && perp >= 0.0,
             "ψ = {}°: σ∥ {par}, σ⊥ {perp}",

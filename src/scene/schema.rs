@@ -267,7 +267,7 @@ pub enum MediumSection {
         active_region: Option<ActiveRegionSection>,
     },
     /// Resistive force theory (`medium::rft`): per-area drag laws on the links' surface
-    /// elements, ∝ depth below a horizontal free surface.
+    /// elements, or per-length rod laws along the links' axes, below a horizontal free surface.
     Rft {
         /// Coefficient file (TOML, `medium::rft::coefficients`), relative to the scene.
         coefficients: String,
@@ -285,11 +285,18 @@ pub enum MediumSection {
         /// closer than this to another link (segment ends at a joint) feel no force.
         #[serde(default = "default_shield_gap")]
         shield_gap_m: f64,
+        /// Slices along each link in the rod form (coefficient file `law.form = "rod"`).
+        #[serde(default = "default_rod_slices")]
+        rod_slices: usize,
     },
 }
 
 fn default_shield_gap() -> f64 {
     crate::medium::rft::DEFAULT_SHIELD_GAP
+}
+
+fn default_rod_slices() -> usize {
+    crate::medium::rft::DEFAULT_ROD_SLICES
 }
 
 fn default_element_size() -> f64 {

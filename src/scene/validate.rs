@@ -155,6 +155,7 @@ pub fn validate(scene: &Scene, source: &str) -> Result<()> {
             burial_depth_m,
             element_size_m,
             shield_gap_m,
+            rod_slices,
         } => {
             if coefficients.is_empty() {
                 return Err(c.fail(
@@ -167,6 +168,9 @@ pub fn validate(scene: &Scene, source: &str) -> Result<()> {
             c.finite("medium.burial_depth_m", &[*burial_depth_m])?;
             c.positive("medium.element_size_m", *element_size_m)?;
             c.non_negative("medium.shield_gap_m", *shield_gap_m)?;
+            if !(1..=1000).contains(rod_slices) {
+                return Err(c.fail("medium.rod_slices", rod_slices, "must be 1 … 1000"));
+            }
         }
         MediumSection::Floor {
             height_m,

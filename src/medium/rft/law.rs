@@ -91,6 +91,52 @@ impl RftLaw {
     }
 }
 
+/// The law of an RFT medium: the per-area form on surface elements, or the per-length rod form
+/// on each link's axis (`rod`). Chosen by the coefficient file's `law.form`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Law {
+    Area(RftLaw),
+    Rod(super::rod::RodLaw),
+}
+
+impl Law {
+    /// The coefficient file's name of the form.
+    pub fn form(&self) -> &'static str {
+        match self {
+            Law::Area(_) => "area",
+            Law::Rod(_) => "rod",
+        }
+    }
+
+    /// The per-area law, if that is the form.
+    pub fn area(&self) -> Option<&RftLaw> {
+        match self {
+            Law::Area(l) => Some(l),
+            Law::Rod(_) => None,
+        }
+    }
+
+    /// The rod law, if that is the form.
+    pub fn rod(&self) -> Option<&super::rod::RodLaw> {
+        match self {
+            Law::Rod(l) => Some(l),
+            Law::Area(_) => None,
+        }
+    }
+}
+
+impl From<RftLaw> for Law {
+    fn from(l: RftLaw) -> Law {
+        Law::Area(l)
+    }
+}
+
+impl From<super::rod::RodLaw> for Law {
+    fn from(l: super::rod::RodLaw) -> Law {
+        Law::Rod(l)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

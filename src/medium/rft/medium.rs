@@ -10,9 +10,15 @@
 //! is shielded when a probe sphere of radius r = `shield_gap_m`/2 (a grain's radius) touching
 //! it from outside, centred at centroid + r·n, comes within r/2 of another link's shape; it is
 //! re-evaluated every step, so a joint bending open exposes its faces again.
+//!
+//! **Rod form** ([`Law::Rod`], `rod.rs`): each link is instead a rod along the long axis of
+//! its collision shapes' bounding box (`link_rod`), cut into `rod_slices` equal slices; each
+//! slice's force, from the velocity at its centre on the axis, is applied there. No elements,
+//! no shielding.
 
 use super::elements::{link_elements, SurfaceElement};
-use super::law::RftLaw;
+use super::law::Law;
+use super::rod::{link_rod, LinkRod, DEFAULT_ROD_SLICES};
 use crate::error::{Error, Result};
 use crate::math::Pose;
 use crate::medium::{LinkShapes, LinkState, Medium, Wrench};
@@ -38,25 +44,33 @@ struct WorldShape<'a> {
 
 /// Resistive force theory medium with a horizontal free surface.
 pub struct RftMedium {
-    pub law: RftLaw,
+    pub law: Law,
     /// Height of the free surface (m); elements above it feel nothing.
     pub surface_height_m: f64,
     /// Largest element edge (m).
     pub element_size_m: f64,
     /// Narrowest gap between two links that grains can enter (m): a grain diameter.
     pub shield_gap_m: f64,
+    /// Slices per link in the rod form.
+    pub rod_slices: usize,
     /// Surface elements per link (body frame), built from the shapes on the first call.
     elements: Vec<Vec<SurfaceElement>>,
+    /// Rods per link (body frame), rod form only, built on the first call.
+    rods: Vec<LinkRod>,
 }
 
 impl RftMedium {
     /// A medium with the default shielding gap ([`DEFAULT_SHIELD_GAP`]).
-    pub fn new(law: RftLaw, surface_height_m: f64, element_size_m: f64) -> Result<RftMedium> {
+    pub fn new(
+        law: impl Into<Law>,
+        surface_height_m: f64,
+        element_size_m: f64,
+    ) -> Result<RftMedium> {
         Self::with_shield_gap(law, surface_height_m, element_size_m, DEFAULT_SHIELD_GAP)
     }
 
     pub fn with_shield_gap(
-        law: RftLaw,
+        law: impl Into<Law>,
         surface_height_m: f64,
         element_size_m: f64,
         shield_gap_m: f64,
@@ -72,12 +86,44 @@ impl RftMedium {
             )));
         }
         Ok(RftMedium {
-            law,
+            law: law.into(),
             surface_height_m,
             element_size_m,
             shield_gap_m,
+            rod_slices: DEFAULT_ROD_SLICES,
             elements: Vec::new(),
+            rods: Vec::new(),
         })
+    }
+
+    /// Sets the number of slices per link of the rod form (≥ 1).
+    pub fn with_rod_slices(mut self, slices: usize) -> Result<RftMedium> {
+        if slices == 0 {
+            return Err(Error::input(
+                "rft medium: rod_slices = 0: must be ≥ 1".to_string(),
+            ));
+        }
+        self.rod_slices = slices;
+        Ok(self)
+    }
+
+    /// The rod-form wrench on a link.
+    fn rod_wrench(&self, link: &LinkState, rod: &LinkRod, law: &super::rod::RodLaw) -> Wrench {
+        let n = self.rod_slices;
+        let ds = rod.length / n as f64;
+        let axis = link.pose.rotation * rod.axis;
+        let mut w = Wrench::ZERO;
+        for k in 0..n {
+            let s = -0.5 * rod.length + (k as f64 + 0.5) * ds;
+            let p = link.pose.transform_point(rod.centre + s * rod.axis);
+            let depth = self.surface_height_m - p.z;
+            if depth <= 0.0 {
+                continue;
+            }
+            let f = law.force(axis, link.point_velocity(p), depth, ds);
+            w.add_force_at(f, p, link.com);
+        }
+        w
     }
 
     /// Number of surface elements (0 before the first `link_wrenches`).
@@ -93,6 +139,9 @@ impl RftMedium {
         elements: &[SurfaceElement],
         others: &[&WorldShape],
     ) -> Wrench {
+        let Law::Area(law) = &self.law else {
+            return Wrench::ZERO;
+        };
         let r = 0.5 * self.shield_gap_m;
         let mut w = Wrench::ZERO;
         for e in elements {
@@ -112,7 +161,7 @@ impl RftMedium {
                     continue;
                 }
             }
-            let f = e.area * self.law.traction(n, link.point_velocity(p), depth);
+            let f = e.area * law.traction(n, link.point_velocity(p), depth);
             w.add_force_at(f, p, link.com);
         }
         w
@@ -131,6 +180,17 @@ impl Medium for RftMedium {
         shapes: &[LinkShapes],
         out: &mut [Wrench],
     ) -> Result<()> {
+        if let Law::Rod(law) = self.law {
+            if self.rods.len() != shapes.len() {
+                self.rods = shapes.iter().map(link_rod).collect::<Result<_>>()?;
+            }
+            for ((link, rod), wrench) in links.iter().zip(&self.rods).zip(out.iter_mut()) {
+                let w = self.rod_wrench(link, rod, &law);
+                wrench.force += w.force;
+                wrench.torque += w.torque;
+            }
+            return Ok(());
+        }
         if self.elements.len() != shapes.len() {
             self.elements = shapes
                 .iter()

@@ -1,7 +1,8 @@
 //! Resistive force theory (RFT): the granular medium as a continuum of per-area drag laws
 //! (physics.md §6). A link's collision shapes become flat surface elements (`elements`); each
 //! element below the free surface gets the traction of the sand-swimming law (`law`), ∝ depth,
-//! speed-independent in the slow regime; the medium sums them per link (`medium`). The law's
+//! or, in the per-length rod form (`rod`), each link is a rod cut into slices along its axis;
+//! both speed-independent in the slow regime; the medium sums them per link (`medium`). The law's
 //! coefficients come from a TOML file (`coefficients`) that `sandswim calibrate-rft` fits to
 //! DEM rod drags.
 
@@ -9,8 +10,10 @@ pub mod coefficients;
 pub mod elements;
 pub mod law;
 pub mod medium;
+pub mod rod;
 
-pub use coefficients::CoefficientFile;
+pub use coefficients::{CoefficientFile, LawUncertainty, RodUncertainty, Uncertainty};
 pub use elements::{link_elements, SurfaceElement};
-pub use law::{RftLaw, DEFAULT_REGULARISATION_SPEED};
+pub use law::{Law, RftLaw, DEFAULT_REGULARISATION_SPEED};
 pub use medium::{RftMedium, DEFAULT_ELEMENT_SIZE, DEFAULT_SHIELD_GAP};
+pub use rod::{link_rod, LinkRod, RodLaw, DEFAULT_ROD_SLICES};

@@ -15,7 +15,7 @@ use crate::coupling::overlapping_particles;
 use crate::error::{Error, Result};
 use crate::math::{Pose, Rotation, Vector};
 use crate::medium::dem::{Bed, DemMedium, DemWorld};
-use crate::medium::rft::{RftLaw, RftMedium};
+use crate::medium::rft::{Law, RftMedium};
 use crate::medium::{LinkShapes, LinkState, Medium, Wrench};
 use parry3d_f64::shape::SharedShape;
 
@@ -87,8 +87,9 @@ impl RodDrag {
     }
 }
 
-/// The steady RFT force on the rod (constant in time: RFT has no state).
-pub fn rft_force(law: RftLaw, element_size_m: f64, rod: &RodDrag) -> Result<RodForce> {
+/// The steady RFT force on the rod (constant in time: RFT has no state), either form (the rod
+/// form with its default slices: a translating rod's slices all see the same velocity).
+pub fn rft_force(law: impl Into<Law>, element_size_m: f64, rod: &RodDrag) -> Result<RodForce> {
     let mut m = RftMedium::new(law, 0.0, element_size_m)?;
     let link = rod.state(Vector::new(0.0, 0.0, -rod.depth_m), 0.0);
     let mut out = [Wrench::ZERO];

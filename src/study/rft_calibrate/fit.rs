@@ -10,8 +10,8 @@
 
 use super::drag::{rft_force, RodDrag, RodForce};
 use crate::error::{Error, Result};
-use crate::medium::rft::coefficients::Uncertainty;
-use crate::medium::rft::RftLaw;
+use crate::medium::rft::coefficients::{LawUncertainty, Uncertainty};
+use crate::medium::rft::{Law, RftLaw};
 
 /// One measurement: the rod and its mean force.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -23,9 +23,9 @@ pub struct Point {
 /// The fit's result.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Fit {
-    pub law: RftLaw,
-    pub sigma: Uncertainty,
-    /// √(RSS/(m − 3)) (N): the scatter of the data about the fit.
+    pub law: Law,
+    pub sigma: LawUncertainty,
+    /// √(RSS/(m − k)) (N), k coefficients: the scatter of the data about the fit.
     pub residual_rms_n: f64,
     /// The fit's prediction at every point, in order.
     pub predicted: Vec<RodForce>,
@@ -166,12 +166,12 @@ pub fn fit(points: &[Point], v0: f64, element_size_m: f64) -> Result<Fit> {
         .map(|p| rft_force(law(c_s, c_f, gamma0, v0), element_size_m, &p.rod))
         .collect::<Result<Vec<_>>>()?;
     Ok(Fit {
-        law: law(c_s, c_f, gamma0, v0),
-        sigma: Uncertainty {
+        law: Law::Area(law(c_s, c_f, gamma0, v0)),
+        sigma: LawUncertainty::Area(Uncertainty {
             c_s_n_m3: (s2 * cov[0][0]).sqrt(),
             c_f_n_m3: (s2 * cov[1][1]).sqrt(),
             gamma0: (s2 * cov[2][2]).sqrt(),
-        },
+        }),
         residual_rms_n: s2.sqrt(),
         predicted,
     })
@@ -215,6 +215,11 @@ mod tests {
 
     /// Data made by the model itself with known coefficients are fitted back exactly (to the
     /// golden section's resolution), with a vanishing residual.
+    struct Fitted {
+        law: RftLaw,
+        residual_rms_n: f64,
+    }
+
     #[test]
     fn recovers_known_coefficients() {
         let truth = law(2.0e4, 7.0e3, 1.7, 1e-3);
@@ -226,7 +231,11 @@ mod tests {
                 force: rft_force(truth, 0.01, &rod(a, d)).unwrap(),
             })
             .collect();
-        let f = fit(&points, 1e-3, 0.01).unwrap();
+        let fitted = fit(&points, 1e-3, 0.01).unwrap();
+        let f = Fitted {
+            law: *fitted.law.area().unwrap(),
+            residual_rms_n: fitted.residual_rms_n,
+        };
         assert!((f.law.c_s_n_m3 / 2.0e4 - 1.0).abs() < 1e-6, "{:?}", f.law);
         assert!((f.law.c_f_n_m3 / 7.0e3 - 1.0).abs() < 1e-6, "{:?}", f.law);
         assert!((f.law.gamma0 / 1.7 - 1.0).abs() < 1e-5, "{:?}", f.law);

@@ -6,14 +6,21 @@
 //! (`drag`), the law's C_S, C_F, γ₀ are fitted (`fit`), and the coefficient file is written
 //! with the fit's 1σ uncertainties, the provenance and every DEM point, next to a plot of data
 //! against fit (`plot`: FILE.svg / FILE.png).
+//!
+//! The form fitted is the per-area law (`fit`) or the per-length rod law (`fit_rod`), chosen
+//! by [`Form`]. `refit` fits either form again to the `[[data]]` of an existing coefficient file
+//! (no drags).
 
 pub mod drag;
 pub mod fit;
+pub mod fit_rod;
 pub mod plot;
 
 use crate::error::{Error, Result};
 use crate::medium::dem::Bed;
-use crate::medium::rft::{CoefficientFile, DEFAULT_ELEMENT_SIZE, DEFAULT_REGULARISATION_SPEED};
+use crate::medium::rft::{
+    CoefficientFile, Law, DEFAULT_ELEMENT_SIZE, DEFAULT_REGULARISATION_SPEED,
+};
 use crate::setup::BED_MARGIN_DIAMETERS;
 use drag::{dem_drag, DemDragSettings, RodDrag};
 use fit::Point;
@@ -300,6 +307,55 @@ pub fn check_clearance(bed: &Bed, rod: &RodDrag, travel_m: f64, what: &str) -> R
     Ok(())
 }
 
+/// The form of the law to fit.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Form {
+    /// The per-area sand-swimming law on surface elements (`medium::rft::law`).
+    Area,
+    /// The per-length rod law on each link's axis (`medium::rft::rod`).
+    Rod,
+}
+
+impl std::str::FromStr for Form {
+    type Err = String;
+    fn from_str(s: &str) -> std::result::Result<Form, String> {
+        match s {
+            "area" => Ok(Form::Area),
+            "rod" => Ok(Form::Rod),
+            _ => Err(format!("form = {s:?}: must be \"area\" or \"rod\"")),
+        }
+    }
+}
+
+/// Fits `form` to the points.
+pub fn fit_form(form: Form, points: &[Point], v0: f64, element_size_m: f64) -> Result<fit::Fit> {
+    match form {
+        Form::Area => fit::fit(points, v0, element_size_m),
+        Form::Rod => fit_rod::fit_rod(points, v0, element_size_m),
+    }
+}
+
+/// The comment header of a coefficient file of `law`'s form.
+fn header(law: &Law, how: &str) -> String {
+    let form = match law {
+        Law::Area(_) => {
+            "RFT coefficients of the per-area sand-swimming law (src/medium/rft/law.rs)\n\
+             Per area and per depth: σ∥ = C_F cos ψ + C_S (1 − sin ψ), σ⊥ = C_S sin β₀ + C_F sin ψ,\n\
+             tan β₀ = γ₀ sin ψ"
+        }
+        Law::Rod(_) => {
+            "RFT coefficients of the per-length rod law (src/medium/rft/rod.rs)\n\
+             Per length (N/m at reference_depth_m): F⊥ = [C_S⊥ sin β₀ + C_F⊥ sin ψ] (|z|/z_ref)^p⊥,\n\
+             tan β₀ = γ₀ sin ψ; F∥ = [C_F∥ cos ψ + C_S∥ (1 − sin ψ)] (|z|/z_ref)^p∥"
+        }
+    };
+    format!(
+        "{form};\n{how} (sandswim {}).\n[uncertainty] is 1σ of the fit; [[data]] are the DEM points \
+         with the fit's predictions (rft_*).",
+        env!("CARGO_PKG_VERSION")
+    )
+}
+
 /// What `calibrate` did.
 pub struct Calibration {
     pub file: CoefficientFile,
@@ -310,7 +366,7 @@ pub struct Calibration {
 }
 
 /// Runs the spec's drags, fits, writes `out` (TOML) and its plot.
-pub fn calibrate(l: &LoadedSpec, out: &Path) -> Result<Calibration> {
+pub fn calibrate(l: &LoadedSpec, out: &Path, form: Form) -> Result<Calibration> {
     let t0 = std::time::Instant::now();
     let bed = l.load_bed()?;
     let settings = l.drag_settings();
@@ -358,20 +414,22 @@ pub fn calibrate(l: &LoadedSpec, out: &Path) -> Result<Calibration> {
     }
     let points: Vec<Point> = measured.iter().map(|(m, _)| m.point).collect();
     let rft = l.spec.rft;
-    let f = fit::fit(&points, rft.regularisation_speed_m_s, rft.element_size_m)?;
+    let f = fit_form(
+        form,
+        &points,
+        rft.regularisation_speed_m_s,
+        rft.element_size_m,
+    )?;
     let wall_s = t0.elapsed().as_secs_f64();
     let file = coefficient_file(l, &bed, &f, &measured, wall_s);
-    let header = format!(
-        "RFT coefficients of the sand-swimming law (src/medium/rft/law.rs), fitted to DEM rod\n\
-         drags by `sandswim calibrate-rft {} --out {}` (sandswim {}), {:.0} s wall.\n\
-         Per area and per depth: σ∥ = C_F cos ψ + C_S (1 − sin ψ), σ⊥ = C_S sin β₀ + C_F sin ψ,\n\
-         tan β₀ = γ₀ sin ψ; [uncertainty] is 1σ of the fit; [[data]] are the DEM points.",
+    let how = format!(
+        "fitted to DEM rod drags by `sandswim calibrate-rft {} --out {}{}`, {:.0} s wall",
         l.source,
         out.display(),
-        env!("CARGO_PKG_VERSION"),
+        if form == Form::Rod { " --form rod" } else { "" },
         wall_s
     );
-    let text = file.to_toml(&header)?;
+    let text = file.to_toml(&header(&f.law, &how))?;
     std::fs::write(out, text).map_err(|e| Error::io(out, e))?;
     let measured: Vec<plot::Measured> = measured.into_iter().map(|(m, _)| m).collect();
     plot::calibration_plot(out, &measured, f.law, rft.element_size_m);
@@ -446,4 +504,126 @@ fn coefficient_file(
         calibration: Some(cal),
         data,
     }
+}
+
+/// The points, their standard errors and the rod, speed and element size of an existing
+/// coefficient file's `[[data]]` and `[calibration]`.
+pub fn file_points(file: &CoefficientFile, what: &str) -> Result<(Vec<plot::Measured>, f64)> {
+    let bad = |m: String| Error::input(format!("RFT coefficients {what}: {m}"));
+    let cal = file
+        .calibration
+        .as_ref()
+        .ok_or_else(|| bad("no [calibration] section (rod size, speed) to refit from".into()))?;
+    let num = |t: &toml::Table, k: &str, sect: &str| -> Result<f64> {
+        match t.get(k) {
+            Some(toml::Value::Float(x)) => Ok(*x),
+            Some(toml::Value::Integer(i)) => Ok(*i as f64),
+            _ => Err(bad(format!("{sect}.{k}: missing or not a number"))),
+        }
+    };
+    let size = match cal.get("rod_size_m") {
+        Some(toml::Value::Array(a)) if a.len() == 3 => {
+            let v: Vec<f64> = a.iter().filter_map(|x| x.as_float()).collect();
+            if v.len() != 3 || v.iter().any(|x| !(x.is_finite() && *x > 0.0)) {
+                return Err(bad("calibration.rod_size_m: must be 3 numbers > 0".into()));
+            }
+            [v[0], v[1], v[2]]
+        }
+        _ => {
+            return Err(bad(
+                "calibration.rod_size_m: missing or not 3 numbers".into()
+            ))
+        }
+    };
+    let speed = num(cal, "speed_m_s", "calibration")?;
+    let h = num(cal, "element_size_m", "calibration").unwrap_or(DEFAULT_ELEMENT_SIZE);
+    if file.data.is_empty() {
+        return Err(bad("no [[data]] points to refit".into()));
+    }
+    let measured = file
+        .data
+        .iter()
+        .enumerate()
+        .map(|(i, t)| {
+            let sect = format!("data[{i}]");
+            Ok(plot::Measured {
+                point: Point {
+                    rod: drag::RodDrag {
+                        size_m: size,
+                        angle_deg: num(t, "angle_deg", &sect)?,
+                        depth_m: num(t, "depth_m", &sect)?,
+                        speed_m_s: speed,
+                    },
+                    force: drag::RodForce {
+                        parallel: num(t, "dem_parallel_n", &sect)?,
+                        perpendicular: num(t, "dem_perpendicular_n", &sect)?,
+                        lift: num(t, "dem_lift_n", &sect).unwrap_or(0.0),
+                    },
+                },
+                se_parallel: num(t, "dem_parallel_se_n", &sect).unwrap_or(0.0),
+                se_perpendicular: num(t, "dem_perpendicular_se_n", &sect).unwrap_or(0.0),
+            })
+        })
+        .collect::<Result<Vec<_>>>()?;
+    Ok((measured, h))
+}
+
+/// Fits `form` to the `[[data]]` of the coefficient file `source` (no drags) and writes `out`
+/// (and its plot): the provenance is copied, with `refit_from` and the new residual.
+pub fn refit(source: &Path, out: &Path, form: Form) -> Result<Calibration> {
+    let t0 = std::time::Instant::now();
+    let what = source.display().to_string();
+    let old = CoefficientFile::load(source)?;
+    let (measured, h) = file_points(&old, &what)?;
+    let v0 = match old.law {
+        Law::Area(l) => l.regularisation_speed_m_s,
+        Law::Rod(l) => l.regularisation_speed_m_s,
+    };
+    let points: Vec<Point> = measured.iter().map(|m| m.point).collect();
+    let f = fit_form(form, &points, v0, h)?;
+    let mut cal = old.calibration.clone().unwrap_or_default();
+    cal.insert("refit_from".into(), toml::Value::String(what.clone()));
+    cal.insert(
+        "residual_rms_n".into(),
+        toml::Value::Float(f.residual_rms_n),
+    );
+    let data = old
+        .data
+        .iter()
+        .zip(&f.predicted)
+        .map(|(t, p)| {
+            let mut t = t.clone();
+            t.insert("rft_parallel_n".into(), toml::Value::Float(p.parallel));
+            t.insert(
+                "rft_perpendicular_n".into(),
+                toml::Value::Float(p.perpendicular),
+            );
+            t
+        })
+        .collect();
+    let particles = cal
+        .get("particles")
+        .and_then(toml::Value::as_integer)
+        .unwrap_or(0) as usize;
+    let file = CoefficientFile {
+        law: f.law,
+        uncertainty: Some(f.sigma),
+        calibration: Some(cal),
+        data,
+    };
+    let how = format!(
+        "refitted to the DEM rod drags of {what} by `sandswim calibrate-rft --refit {what} --out \
+         {}{}`",
+        out.display(),
+        if form == Form::Rod { " --form rod" } else { "" },
+    );
+    std::fs::write(out, file.to_toml(&header(&f.law, &how))?).map_err(|e| Error::io(out, e))?;
+    plot::calibration_plot(out, &measured, f.law, h);
+    Ok(Calibration {
+        file,
+        fit: f,
+        measured,
+        particles,
+        wall_s: t0.elapsed().as_secs_f64(),
+    })
 }

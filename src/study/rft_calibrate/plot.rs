@@ -4,7 +4,7 @@
 
 use super::drag::{rft_force, RodDrag};
 use super::fit::Point;
-use crate::medium::rft::RftLaw;
+use crate::medium::rft::Law;
 use crate::output::plots::{guarded, invisible, padded, viridis};
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -18,7 +18,7 @@ pub struct Measured {
 }
 
 /// Writes `<stem>.svg` and `<stem>.png` next to `out` (warns on failure).
-pub fn calibration_plot(out: &Path, data: &[Measured], law: RftLaw, element_size_m: f64) {
+pub fn calibration_plot(out: &Path, data: &[Measured], law: Law, element_size_m: f64) {
     for (ext, text) in [("svg", true), ("png", false)] {
         let path = out.with_extension(ext);
         guarded(&path, |tmp| {
@@ -38,7 +38,7 @@ pub fn calibration_plot(out: &Path, data: &[Measured], law: RftLaw, element_size
 fn draw<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     data: &[Measured],
-    law: RftLaw,
+    law: Law,
     h: f64,
     text: bool,
 ) -> Result<(), String> {
