@@ -10,7 +10,7 @@ use crate::error::{Error, Result};
 use crate::math::{Pose, Rotation, Vector};
 use crate::medium::dem::{build_bed, Bed, BedSpec, DemMedium, DemWorld};
 use crate::medium::floor::Floor;
-use crate::medium::rft::{CoefficientFile, RftMedium};
+use crate::medium::rft::{link_rod, CoefficientFile, RftMedium};
 use crate::medium::vacuum::Vacuum;
 use crate::medium::Medium;
 use crate::metrics::GaitInfo;
@@ -453,6 +453,12 @@ fn medium(scene: &LoadedScene, bed: Option<&Bed>, robot: &RobotBody) -> Result<B
         } => {
             let file = CoefficientFile::load(&scene.resolve(coefficients))
                 .map_err(|e| prefix_input(e, &scene.source))?;
+            if file.law.rod().is_some() {
+                // every link must have a long axis; refused now, naming the link
+                for s in robot.link_shapes() {
+                    link_rod(s).map_err(|e| prefix_input(e, &scene.source))?;
+                }
+            }
             Box::new(
                 RftMedium::with_shield_gap(
                     file.law,

@@ -107,8 +107,15 @@ impl RftMedium {
         Ok(self)
     }
 
-    /// The rod-form wrench on a link.
-    fn rod_wrench(&self, link: &LinkState, rod: &LinkRod, law: &super::rod::RodLaw) -> Wrench {
+    /// The rod-form wrench on a link; `others` as for `link_wrench` (the end-face variant's
+    /// shielding).
+    fn rod_wrench(
+        &self,
+        link: &LinkState,
+        rod: &LinkRod,
+        law: &super::rod::RodLaw,
+        others: &[&WorldShape],
+    ) -> Wrench {
         let n = self.rod_slices;
         let ds = rod.length / n as f64;
         let axis = link.pose.rotation * rod.axis;
@@ -122,6 +129,29 @@ impl RftMedium {
             }
             let f = law.force(axis, link.point_velocity(p), depth, ds);
             w.add_force_at(f, p, link.com);
+        }
+        if law.end_face_width_m > 0.0 {
+            let r = 0.5 * self.shield_gap_m;
+            for sign in [-1.0, 1.0] {
+                let out = sign * axis;
+                let p = link
+                    .pose
+                    .transform_point(rod.centre + (sign * 0.5 * rod.length) * rod.axis);
+                let probe = p + r * out;
+                let shielded = r > 0.0
+                    && others.iter().any(|o| {
+                        o.aabb.contains_local_point(probe)
+                            && o.shape.distance_to_point(&o.pose, probe, true) < 0.5 * r
+                    });
+                if !shielded {
+                    let f = law.end_face_force(
+                        out,
+                        link.point_velocity(p),
+                        self.surface_height_m - p.z,
+                    );
+                    w.add_force_at(f, p, link.com);
+                }
+            }
         }
         w
     }
@@ -180,18 +210,11 @@ impl Medium for RftMedium {
         shapes: &[LinkShapes],
         out: &mut [Wrench],
     ) -> Result<()> {
-        if let Law::Rod(law) = self.law {
+        if let Law::Rod(_) = self.law {
             if self.rods.len() != shapes.len() {
                 self.rods = shapes.iter().map(link_rod).collect::<Result<_>>()?;
             }
-            for ((link, rod), wrench) in links.iter().zip(&self.rods).zip(out.iter_mut()) {
-                let w = self.rod_wrench(link, rod, &law);
-                wrench.force += w.force;
-                wrench.torque += w.torque;
-            }
-            return Ok(());
-        }
-        if self.elements.len() != shapes.len() {
+        } else if self.elements.len() != shapes.len() {
             self.elements = shapes
                 .iter()
                 .map(|s| link_elements(s, self.element_size_m))
@@ -211,12 +234,8 @@ impl Medium for RftMedium {
             }
         }
         let mut near = Vec::new();
-        for (i, ((link, elements), wrench)) in links
-            .iter()
-            .zip(&self.elements)
-            .zip(out.iter_mut())
-            .enumerate()
-        {
+        for (i, (link, wrench)) in links.iter().zip(out.iter_mut()).enumerate() {
+            let elements = self.elements.get(i).map_or(&[][..], Vec::as_slice);
             // Only the other links' shapes whose boxes overlap this link's can shield it.
             near.clear();
             near.extend(others.iter().filter(|o| {
@@ -225,7 +244,10 @@ impl Medium for RftMedium {
                         .iter()
                         .any(|m| m.link == i && m.aabb.intersects(&o.aabb))
             }));
-            let w = self.link_wrench(link, elements, &near);
+            let w = match &self.law {
+                Law::Rod(law) => self.rod_wrench(link, &self.rods[i], law, &near),
+                Law::Area(_) => self.link_wrench(link, elements, &near),
+            };
             wrench.force += w.force;
             wrench.torque += w.torque;
         }

@@ -30,6 +30,11 @@
 //!   same cross-section and another length scales with its length. There are no surface
 //!   elements and so no shielding: the end-face drag measured on the isolated rod is spread
 //!   along every link's length.
+//! * **End faces (variant).** With `end_face_width_m` = w > 0, F∥ is the skin drag only and the
+//!   leading end face of a link gets w·F⊥/ℓ(ψ′), sin ψ′ = cos ψ (a side face turned by 90°,
+//!   the same head-on stress per area), unless another link shields it (a probe a grain radius
+//!   beyond the end, as for the per-area elements): in a chain only the head's front and the
+//!   tail's back are exposed. The fit then takes F∥ − w·F⊥/ℓ(ψ′) as the skin's data.
 
 use crate::error::{Error, Result};
 use crate::math::Vector;
@@ -59,6 +64,16 @@ pub struct RodLaw {
     pub depth_exponent_par: f64,
     /// v₀ (m/s) of the zero-speed regularisation.
     pub regularisation_speed_m_s: f64,
+    /// End faces (the variant with shielded ends; 0 or absent: off). When > 0, F∥ above is the
+    /// *skin* drag along the rod only, and each link's leading end face, if no other link
+    /// shields it, gets w·F⊥/ℓ(ψ′) along −sign(v·â)·â with sin ψ′ = cos ψ, w this width (m): the
+    /// end face (w × h) seen as a piece of side face (ℓ × h) turned by 90°.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub end_face_width_m: f64,
+}
+
+fn is_zero(x: &f64) -> bool {
+    *x == 0.0
 }
 
 /// Default number of slices along a link.
@@ -112,6 +127,20 @@ impl RodLaw {
         -length * reg * f
     }
 
+    /// Force (N) on a link's leading end face (end-face variant), `v` the velocity at the end,
+    /// `outward` the end's outward axis direction; zero at a trailing end or when off.
+    pub fn end_face_force(&self, outward: Vector, v: Vector, depth: f64) -> Vector {
+        let speed = v.length();
+        let v_out = v.dot(outward);
+        if self.end_face_width_m == 0.0 || depth <= 0.0 || speed == 0.0 || v_out <= 0.0 {
+            return Vector::ZERO;
+        }
+        // the end face's normal velocity fraction is cos ψ = v_out/|v|
+        let (_, perp) = self.per_length(v_out / speed, depth);
+        let reg = speed / (speed * speed + self.regularisation_speed_m_s.powi(2)).sqrt();
+        -self.end_face_width_m * reg * perp * outward
+    }
+
     /// The first invalid field as (name, value, what is valid).
     pub fn invalid_field(&self) -> Option<(&'static str, f64, &'static str)> {
         for (k, v) in [
@@ -134,6 +163,13 @@ impl RodLaw {
         }
         if !(self.gamma0.is_finite() && self.gamma0 >= 0.0) {
             return Some(("gamma0", self.gamma0, "must be a finite number ≥ 0"));
+        }
+        if !(self.end_face_width_m.is_finite() && self.end_face_width_m >= 0.0) {
+            return Some((
+                "end_face_width_m",
+                self.end_face_width_m,
+                "must be a finite number ≥ 0 (m; 0: no end faces)",
+            ));
         }
         for (k, v) in [
             ("reference_depth_m", self.reference_depth_m),
@@ -201,6 +237,7 @@ mod tests {
         c_s_par_n_m: -5.0,
         depth_exponent_par: 1.0,
         regularisation_speed_m_s: 1e-3,
+        end_face_width_m: 0.0,
     };
 
     /// Continuity across v·â = 0 and across v_n = 0 (no jump where a component vanishes).

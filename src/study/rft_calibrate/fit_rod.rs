@@ -20,12 +20,14 @@ use crate::medium::rft::{Law, LawUncertainty, RodLaw, RodUncertainty};
 pub const REFERENCE_DEPTH_M: f64 = 0.05;
 
 struct Row {
-    /// ψ (rad), depth ratio z/z_ref, L·s(v) (m), measured F∥, F⊥ (N).
+    /// ψ (rad), depth ratio z/z_ref, L·s(v) (m), measured F∥, F⊥ (N), depth (m), s(v).
     psi: f64,
     ratio: f64,
     scale: f64,
     par: f64,
     perp: f64,
+    depth: f64,
+    reg: f64,
 }
 
 fn rows(points: &[Point], v0: f64) -> Vec<Row> {
@@ -39,6 +41,8 @@ fn rows(points: &[Point], v0: f64) -> Vec<Row> {
                 scale: p.rod.size_m[0] * v / (v * v + v0 * v0).sqrt(),
                 par: p.force.parallel,
                 perp: p.force.perpendicular,
+                depth: p.rod.depth_m,
+                reg: v / (v * v + v0 * v0).sqrt(),
             }
         })
         .collect()
@@ -62,12 +66,14 @@ fn perp_basis(rows: &[Row], gamma0: f64, p: f64) -> Basis {
         .collect()
 }
 
-fn par_basis(rows: &[Row], p: f64) -> Basis {
+/// `cap`: per row the end face's share of F∥ (N), taken off the datum (end-face variant).
+fn par_basis(rows: &[Row], p: f64, cap: &[f64]) -> Basis {
     rows.iter()
-        .map(|r| {
+        .zip(cap)
+        .map(|(r, cap)| {
             let (s, c) = r.psi.sin_cos();
             let d = r.scale * r.ratio.powf(p);
-            (d * c, d * (1.0 - s), r.par)
+            (d * c, d * (1.0 - s), r.par - cap)
         })
         .collect()
 }
@@ -167,8 +173,15 @@ fn sigmas(jac: &[Vec<f64>], s2: f64) -> Result<Vec<f64>> {
 }
 
 /// Fits the rod law (see the module doc); v₀ is given. `element_size_m` only passes to the
-/// medium for the predictions (the rod form has no elements).
-pub fn fit_rod(points: &[Point], v0: f64, element_size_m: f64) -> Result<Fit> {
+/// medium for the predictions (the rod form has no elements). `end_face_width_m` > 0 fits the
+/// end-face variant (`RodLaw::end_face_width_m`): F⊥ first, then F∥ less the leading end
+/// face's share w·s(v)·F⊥/ℓ(ψ′) (sin ψ′ = cos ψ) from the fitted F⊥ as the skin's data.
+pub fn fit_rod(
+    points: &[Point],
+    v0: f64,
+    element_size_m: f64,
+    end_face_width_m: f64,
+) -> Result<Fit> {
     let mut depths: Vec<f64> = points.iter().map(|p| p.rod.depth_m).collect();
     depths.sort_by(f64::total_cmp);
     depths.dedup();
@@ -188,7 +201,6 @@ pub fn fit_rod(points: &[Point], v0: f64, element_size_m: f64) -> Result<Fit> {
         )
     };
     let rss_perp = |g: f64, p: f64| linear(&perp_basis(&rows, g, p)).map_or(f64::INFINITY, |x| x.2);
-    let rss_par = |p: f64| linear(&par_basis(&rows, p)).map_or(f64::INFINITY, |x| x.2);
     let mut g_grid = vec![0.0];
     g_grid.extend((0..=200).map(|k| 10f64.powf(-2.0 + 4.0 * k as f64 / 200.0)));
     let p_grid: Vec<f64> = (0..=300).map(|k| k as f64 * 0.01).collect();
@@ -210,23 +222,35 @@ pub fn fit_rod(points: &[Point], v0: f64, element_size_m: f64) -> Result<Fit> {
         p_perp = golden(p_lo, p_hi, |x| rss_perp(g, x));
     }
     let (c_s_perp, c_f_perp, rss_p) = linear(&perp_basis(&rows, g, p_perp)).ok_or_else(none)?;
+    let perp_law = RodLaw {
+        reference_depth_m: REFERENCE_DEPTH_M,
+        c_s_perp_n_m: c_s_perp,
+        c_f_perp_n_m: c_f_perp,
+        gamma0: g,
+        depth_exponent_perp: p_perp,
+        c_f_par_n_m: 0.0,
+        c_s_par_n_m: 0.0,
+        depth_exponent_par: 1.0,
+        regularisation_speed_m_s: v0,
+        end_face_width_m,
+    };
+    let cap: Vec<f64> = rows
+        .iter()
+        .map(|r| end_face_width_m * r.reg * perp_law.per_length(r.psi.cos(), r.depth).1)
+        .collect();
+    let rss_par = |p: f64| linear(&par_basis(&rows, p, &cap)).map_or(f64::INFINITY, |x| x.2);
     // F∥: grid over p∥, golden section.
     let j = (0..p_grid.len())
         .min_by(|a, b| rss_par(p_grid[*a]).total_cmp(&rss_par(p_grid[*b])))
         .unwrap_or(0);
     let (lo, hi) = neighbours(&p_grid, j);
     let p_par = golden(lo, hi, rss_par);
-    let (c_f_par, c_s_par, rss_a) = linear(&par_basis(&rows, p_par)).ok_or_else(none)?;
+    let (c_f_par, c_s_par, rss_a) = linear(&par_basis(&rows, p_par, &cap)).ok_or_else(none)?;
     let law = RodLaw {
-        reference_depth_m: REFERENCE_DEPTH_M,
-        c_s_perp_n_m: c_s_perp,
-        c_f_perp_n_m: c_f_perp,
-        gamma0: g,
-        depth_exponent_perp: p_perp,
         c_f_par_n_m: c_f_par,
         c_s_par_n_m: c_s_par,
         depth_exponent_par: p_par,
-        regularisation_speed_m_s: v0,
+        ..perp_law
     };
     // Jacobians: the linear columns are the bases; the nonlinear ones central differences.
     let m = rows.len();
@@ -237,7 +261,7 @@ pub fn fit_rod(points: &[Point], v0: f64, element_size_m: f64) -> Result<Fit> {
             .collect()
     };
     let model_par = |p: f64| -> Vec<f64> {
-        par_basis(&rows, p)
+        par_basis(&rows, p, &cap)
             .iter()
             .map(|(a, b, _)| c_f_par * a + c_s_par * b)
             .collect()
@@ -264,7 +288,7 @@ pub fn fit_rod(points: &[Point], v0: f64, element_size_m: f64) -> Result<Fit> {
         .collect();
     let (ma_up, ma_dn) = (model_par(p_par + dp), model_par((p_par - dp).max(0.0)));
     let span_a = p_par + dp - (p_par - dp).max(0.0);
-    let ba = par_basis(&rows, p_par);
+    let ba = par_basis(&rows, p_par, &cap);
     let jac_par: Vec<Vec<f64>> = (0..m)
         .map(|i| vec![ba[i].0, ba[i].1, (ma_up[i] - ma_dn[i]) / span_a])
         .collect();
@@ -308,6 +332,7 @@ mod tests {
             c_s_par_n_m: -6.0,
             depth_exponent_par: 0.9,
             regularisation_speed_m_s: 1e-3,
+            end_face_width_m: 0.0,
         };
         let points: Vec<Point> = [0.0, 15.0, 45.0, 60.0, 90.0]
             .iter()
@@ -325,7 +350,7 @@ mod tests {
                 }
             })
             .collect();
-        let f = fit_rod(&points, 1e-3, 0.01).unwrap();
+        let f = fit_rod(&points, 1e-3, 0.01, 0.0).unwrap();
         let l = *f.law.rod().unwrap();
         for (got, want) in [
             (l.c_s_perp_n_m, truth.c_s_perp_n_m),

@@ -314,6 +314,9 @@ pub enum Form {
     Area,
     /// The per-length rod law on each link's axis (`medium::rft::rod`).
     Rod,
+    /// The rod law's end-face variant: F∥ split into skin and a leading end face (the rod's
+    /// width), shielded between links (`RodLaw::end_face_width_m`).
+    RodEnds,
 }
 
 impl std::str::FromStr for Form {
@@ -322,7 +325,10 @@ impl std::str::FromStr for Form {
         match s {
             "area" => Ok(Form::Area),
             "rod" => Ok(Form::Rod),
-            _ => Err(format!("form = {s:?}: must be \"area\" or \"rod\"")),
+            "rod-ends" => Ok(Form::RodEnds),
+            _ => Err(format!(
+                "form = {s:?}: must be \"area\", \"rod\" or \"rod-ends\""
+            )),
         }
     }
 }
@@ -331,7 +337,21 @@ impl std::str::FromStr for Form {
 pub fn fit_form(form: Form, points: &[Point], v0: f64, element_size_m: f64) -> Result<fit::Fit> {
     match form {
         Form::Area => fit::fit(points, v0, element_size_m),
-        Form::Rod => fit_rod::fit_rod(points, v0, element_size_m),
+        Form::Rod => fit_rod::fit_rod(points, v0, element_size_m, 0.0),
+        Form::RodEnds => {
+            let w = points.first().map_or(0.0, |p| p.rod.size_m[1]);
+            fit_rod::fit_rod(points, v0, element_size_m, w)
+        }
+    }
+}
+
+impl Form {
+    fn flag(self) -> &'static str {
+        match self {
+            Form::Area => "",
+            Form::Rod => " --form rod",
+            Form::RodEnds => " --form rod-ends",
+        }
     }
 }
 
@@ -342,6 +362,12 @@ fn header(law: &Law, how: &str) -> String {
             "RFT coefficients of the per-area sand-swimming law (src/medium/rft/law.rs)\n\
              Per area and per depth: σ∥ = C_F cos ψ + C_S (1 − sin ψ), σ⊥ = C_S sin β₀ + C_F sin ψ,\n\
              tan β₀ = γ₀ sin ψ"
+        }
+        Law::Rod(l) if l.end_face_width_m > 0.0 => {
+            "RFT coefficients of the per-length rod law, end-face variant (src/medium/rft/rod.rs)\n\
+             Per length (N/m at reference_depth_m): F⊥ = [C_S⊥ sin β₀ + C_F⊥ sin ψ] (|z|/z_ref)^p⊥,\n\
+             tan β₀ = γ₀ sin ψ; skin F∥ = [C_F∥ cos ψ + C_S∥ (1 − sin ψ)] (|z|/z_ref)^p∥; an\n\
+             unshielded leading end face gets end_face_width_m × F⊥/ℓ(ψ′), sin ψ′ = cos ψ"
         }
         Law::Rod(_) => {
             "RFT coefficients of the per-length rod law (src/medium/rft/rod.rs)\n\
@@ -426,7 +452,7 @@ pub fn calibrate(l: &LoadedSpec, out: &Path, form: Form) -> Result<Calibration> 
         "fitted to DEM rod drags by `sandswim calibrate-rft {} --out {}{}`, {:.0} s wall",
         l.source,
         out.display(),
-        if form == Form::Rod { " --form rod" } else { "" },
+        form.flag(),
         wall_s
     );
     let text = file.to_toml(&header(&f.law, &how))?;
@@ -615,7 +641,7 @@ pub fn refit(source: &Path, out: &Path, form: Form) -> Result<Calibration> {
         "refitted to the DEM rod drags of {what} by `sandswim calibrate-rft --refit {what} --out \
          {}{}`",
         out.display(),
-        if form == Form::Rod { " --form rod" } else { "" },
+        form.flag(),
     );
     std::fs::write(out, file.to_toml(&header(&f.law, &how))?).map_err(|e| Error::io(out, e))?;
     plot::calibration_plot(out, &measured, f.law, h);
