@@ -241,8 +241,7 @@ fn rod_scene_builds_and_bad_inputs_are_named() {
             "burial_depth_m = 0.05\nrod_slices = 0",
         );
     let e = LoadedScene::from_str(&text, "t.toml", Some("configs".into()), &[])
-        .err()
-        .expect("rod_slices = 0 accepted")
+        .expect_err("rod_slices = 0 accepted")
         .to_string();
     assert!(e.contains("medium.rod_slices = 0"), "{e}");
     let cube = LinkShapes {

@@ -28,8 +28,8 @@
 //! * **Cross-section.** The coefficients are per length of the calibration rod (one robot
 //!   segment, 25 × 40 mm): the law carries that cross-section and its end faces; a link of the
 //!   same cross-section and another length scales with its length. There are no surface
-//!   elements and so no shielding: the end-face drag measured on the isolated rod is spread
-//!   along every link's length.
+//!   elements; without the end-face variant below there is no shielding either, and the
+//!   end-face drag measured on the isolated rod is spread along every link's length.
 //! * **End faces (variant).** With `end_face_width_m` = w > 0, F∥ is the skin drag only and the
 //!   leading end face of a link gets w·F⊥/ℓ(ψ′), sin ψ′ = cos ψ (a side face turned by 90°,
 //!   the same head-on stress per area), unless another link shields it (a probe a grain radius

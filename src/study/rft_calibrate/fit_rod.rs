@@ -89,7 +89,7 @@ fn linear(b: &Basis) -> Option<(f64, f64, f64)> {
         by += g2 * y;
     }
     let det = aa * bb - ab * ab;
-    if !(det.abs() > 1e-12 * aa * bb) {
+    if det.is_nan() || det.abs() <= 1e-12 * aa * bb {
         return None;
     }
     let a = (ay * bb - by * ab) / det;
@@ -146,7 +146,7 @@ fn sigmas(jac: &[Vec<f64>], s2: f64) -> Result<Vec<f64>> {
         let piv = (col..k)
             .max_by(|x, y| a[*x][col].abs().total_cmp(&a[*y][col].abs()))
             .unwrap_or(col);
-        if !(a[piv][col].abs() > 1e-12) {
+        if a[piv][col].is_nan() || a[piv][col].abs() <= 1e-12 {
             return Err(Error::input(
                 "RFT rod fit: the coefficients are not determined by these points (singular JᵀJ); \
                  use several angles and at least two depths",
