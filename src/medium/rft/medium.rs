@@ -13,8 +13,10 @@
 //!
 //! **Rod form** ([`Law::Rod`], `rod.rs`): each link is instead a rod along the long axis of
 //! its collision shapes' bounding box (`link_rod`), cut into `rod_slices` equal slices; each
-//! slice's force, from the velocity at its centre on the axis, is applied there. No elements,
-//! no shielding.
+//! slice's force, from the velocity at its centre on the axis, is applied there. No elements;
+//! in the end-face variant (`RodLaw::end_face_width_m` > 0) each end of the rod gets the same
+//! grain-sized probe, a grain radius beyond the end on the axis, and a shielded end face feels
+//! nothing.
 
 use super::elements::{link_elements, SurfaceElement};
 use super::law::Law;
