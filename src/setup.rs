@@ -10,7 +10,7 @@ use crate::error::{Error, Result};
 use crate::math::{Pose, Rotation, Vector};
 use crate::medium::dem::{build_bed, Bed, BedSpec, DemMedium, DemWorld};
 use crate::medium::floor::Floor;
-use crate::medium::rft::{CoefficientFile, RftMedium};
+use crate::medium::rft::{link_rod, CoefficientFile, RftMedium};
 use crate::medium::vacuum::Vacuum;
 use crate::medium::Medium;
 use crate::metrics::GaitInfo;
@@ -448,16 +448,26 @@ fn medium(scene: &LoadedScene, bed: Option<&Bed>, robot: &RobotBody) -> Result<B
             surface_height_m,
             element_size_m,
             shield_gap_m,
+            rod_slices,
             ..
         } => {
             let file = CoefficientFile::load(&scene.resolve(coefficients))
                 .map_err(|e| prefix_input(e, &scene.source))?;
-            Box::new(RftMedium::with_shield_gap(
-                file.law,
-                *surface_height_m,
-                *element_size_m,
-                *shield_gap_m,
-            )?)
+            if file.law.rod().is_some() {
+                // every link must have a long axis; refused now, naming the link
+                for s in robot.link_shapes() {
+                    link_rod(s).map_err(|e| prefix_input(e, &scene.source))?;
+                }
+            }
+            Box::new(
+                RftMedium::with_shield_gap(
+                    file.law,
+                    *surface_height_m,
+                    *element_size_m,
+                    *shield_gap_m,
+                )?
+                .with_rod_slices(*rod_slices)?,
+            )
         }
         MediumSection::Dem { .. } => {
             let bed = bed.ok_or_else(|| Error::input("DEM scene without a bed"))?;

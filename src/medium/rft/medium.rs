@@ -10,9 +10,17 @@
 //! is shielded when a probe sphere of radius r = `shield_gap_m`/2 (a grain's radius) touching
 //! it from outside, centred at centroid + r·n, comes within r/2 of another link's shape; it is
 //! re-evaluated every step, so a joint bending open exposes its faces again.
+//!
+//! **Rod form** ([`Law::Rod`], `rod.rs`): each link is instead a rod along the long axis of
+//! its collision shapes' bounding box (`link_rod`), cut into `rod_slices` equal slices; each
+//! slice's force, from the velocity at its centre on the axis, is applied there. No elements;
+//! in the end-face variant (`RodLaw::end_face_width_m` > 0) each end of the rod gets the same
+//! grain-sized probe, a grain radius beyond the end on the axis, and a shielded end face feels
+//! nothing.
 
 use super::elements::{link_elements, SurfaceElement};
-use super::law::RftLaw;
+use super::law::Law;
+use super::rod::{link_rod, LinkRod, DEFAULT_ROD_SLICES};
 use crate::error::{Error, Result};
 use crate::math::Pose;
 use crate::medium::{LinkShapes, LinkState, Medium, Wrench};
@@ -38,25 +46,33 @@ struct WorldShape<'a> {
 
 /// Resistive force theory medium with a horizontal free surface.
 pub struct RftMedium {
-    pub law: RftLaw,
+    pub law: Law,
     /// Height of the free surface (m); elements above it feel nothing.
     pub surface_height_m: f64,
     /// Largest element edge (m).
     pub element_size_m: f64,
     /// Narrowest gap between two links that grains can enter (m): a grain diameter.
     pub shield_gap_m: f64,
+    /// Slices per link in the rod form.
+    pub rod_slices: usize,
     /// Surface elements per link (body frame), built from the shapes on the first call.
     elements: Vec<Vec<SurfaceElement>>,
+    /// Rods per link (body frame), rod form only, built on the first call.
+    rods: Vec<LinkRod>,
 }
 
 impl RftMedium {
     /// A medium with the default shielding gap ([`DEFAULT_SHIELD_GAP`]).
-    pub fn new(law: RftLaw, surface_height_m: f64, element_size_m: f64) -> Result<RftMedium> {
+    pub fn new(
+        law: impl Into<Law>,
+        surface_height_m: f64,
+        element_size_m: f64,
+    ) -> Result<RftMedium> {
         Self::with_shield_gap(law, surface_height_m, element_size_m, DEFAULT_SHIELD_GAP)
     }
 
     pub fn with_shield_gap(
-        law: RftLaw,
+        law: impl Into<Law>,
         surface_height_m: f64,
         element_size_m: f64,
         shield_gap_m: f64,
@@ -72,12 +88,74 @@ impl RftMedium {
             )));
         }
         Ok(RftMedium {
-            law,
+            law: law.into(),
             surface_height_m,
             element_size_m,
             shield_gap_m,
+            rod_slices: DEFAULT_ROD_SLICES,
             elements: Vec::new(),
+            rods: Vec::new(),
         })
+    }
+
+    /// Sets the number of slices per link of the rod form (≥ 1).
+    pub fn with_rod_slices(mut self, slices: usize) -> Result<RftMedium> {
+        if slices == 0 {
+            return Err(Error::input(
+                "rft medium: rod_slices = 0: must be ≥ 1".to_string(),
+            ));
+        }
+        self.rod_slices = slices;
+        Ok(self)
+    }
+
+    /// The rod-form wrench on a link; `others` as for `link_wrench` (the end-face variant's
+    /// shielding).
+    fn rod_wrench(
+        &self,
+        link: &LinkState,
+        rod: &LinkRod,
+        law: &super::rod::RodLaw,
+        others: &[&WorldShape],
+    ) -> Wrench {
+        let n = self.rod_slices;
+        let ds = rod.length / n as f64;
+        let axis = link.pose.rotation * rod.axis;
+        let mut w = Wrench::ZERO;
+        for k in 0..n {
+            let s = -0.5 * rod.length + (k as f64 + 0.5) * ds;
+            let p = link.pose.transform_point(rod.centre + s * rod.axis);
+            let depth = self.surface_height_m - p.z;
+            if depth <= 0.0 {
+                continue;
+            }
+            let f = law.force(axis, link.point_velocity(p), depth, ds);
+            w.add_force_at(f, p, link.com);
+        }
+        if law.end_face_width_m > 0.0 {
+            let r = 0.5 * self.shield_gap_m;
+            for sign in [-1.0, 1.0] {
+                let out = sign * axis;
+                let p = link
+                    .pose
+                    .transform_point(rod.centre + (sign * 0.5 * rod.length) * rod.axis);
+                let probe = p + r * out;
+                let shielded = r > 0.0
+                    && others.iter().any(|o| {
+                        o.aabb.contains_local_point(probe)
+                            && o.shape.distance_to_point(&o.pose, probe, true) < 0.5 * r
+                    });
+                if !shielded {
+                    let f = law.end_face_force(
+                        out,
+                        link.point_velocity(p),
+                        self.surface_height_m - p.z,
+                    );
+                    w.add_force_at(f, p, link.com);
+                }
+            }
+        }
+        w
     }
 
     /// Number of surface elements (0 before the first `link_wrenches`).
@@ -93,6 +171,9 @@ impl RftMedium {
         elements: &[SurfaceElement],
         others: &[&WorldShape],
     ) -> Wrench {
+        let Law::Area(law) = &self.law else {
+            return Wrench::ZERO;
+        };
         let r = 0.5 * self.shield_gap_m;
         let mut w = Wrench::ZERO;
         for e in elements {
@@ -112,7 +193,7 @@ impl RftMedium {
                     continue;
                 }
             }
-            let f = e.area * self.law.traction(n, link.point_velocity(p), depth);
+            let f = e.area * law.traction(n, link.point_velocity(p), depth);
             w.add_force_at(f, p, link.com);
         }
         w
@@ -131,7 +212,11 @@ impl Medium for RftMedium {
         shapes: &[LinkShapes],
         out: &mut [Wrench],
     ) -> Result<()> {
-        if self.elements.len() != shapes.len() {
+        if let Law::Rod(_) = self.law {
+            if self.rods.len() != shapes.len() {
+                self.rods = shapes.iter().map(link_rod).collect::<Result<_>>()?;
+            }
+        } else if self.elements.len() != shapes.len() {
             self.elements = shapes
                 .iter()
                 .map(|s| link_elements(s, self.element_size_m))
@@ -151,12 +236,8 @@ impl Medium for RftMedium {
             }
         }
         let mut near = Vec::new();
-        for (i, ((link, elements), wrench)) in links
-            .iter()
-            .zip(&self.elements)
-            .zip(out.iter_mut())
-            .enumerate()
-        {
+        for (i, (link, wrench)) in links.iter().zip(out.iter_mut()).enumerate() {
+            let elements = self.elements.get(i).map_or(&[][..], Vec::as_slice);
             // Only the other links' shapes whose boxes overlap this link's can shield it.
             near.clear();
             near.extend(others.iter().filter(|o| {
@@ -165,7 +246,10 @@ impl Medium for RftMedium {
                         .iter()
                         .any(|m| m.link == i && m.aabb.intersects(&o.aabb))
             }));
-            let w = self.link_wrench(link, elements, &near);
+            let w = match &self.law {
+                Law::Rod(law) => self.rod_wrench(link, &self.rods[i], law, &near),
+                Law::Area(_) => self.link_wrench(link, elements, &near),
+            };
             wrench.force += w.force;
             wrench.torque += w.torque;
         }
