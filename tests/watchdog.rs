@@ -51,8 +51,9 @@ fn run_err(cfg: DemConfig, states: &[ParticleState], steps: usize) -> String {
     }
 }
 
-/// 100 m/s at dt = 1e-5 s is 1 mm per step, 33 % of a 3 mm radius (limit 20 %): stops at the
-/// first step, naming the particle (id 1, the moving one) and a dt that would do.
+/// 100 m/s at dt = 1e-5 s is 1 mm per step, 33 % of a 3 mm radius (limit 20 %): stops in the
+/// first step's drift, naming the state it was found in (step 0), the particle (id 1, the
+/// moving one) and a dt that would do.
 #[test]
 fn a_particle_moving_more_than_a_fifth_of_its_radius_per_step_stops_the_run() {
     let states = [
@@ -60,7 +61,7 @@ fn a_particle_moving_more_than_a_fifth_of_its_radius_per_step_stops_the_run() {
         grain([0.1, 0.1, 0.05], [100.0, 0.0, 0.0]),
     ];
     let msg = run_err(config(WatchdogParams::default()), &states, 10);
-    assert!(msg.contains("too fast at step 1 "), "{msg}");
+    assert!(msg.contains("too fast at step 0 "), "{msg}");
     assert!(
         msg.contains("particle 1 at (0.1010, 0.1000, 0.0500) m"),
         "{msg}"

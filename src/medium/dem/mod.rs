@@ -259,19 +259,9 @@ impl DemWorld {
         if let Some(s) = drift.bad {
             return Err(watchdog::non_finite(step, time, self.p.id[s], dt, info));
         }
-        // the drift just done is that of step `step + 1`
+        // (named by the state it was found in: `step` steps done, before this one's forces)
         let frac = self.cfg.watchdog.max_step_fraction;
-        let (next, t_next) = (step + 1, time + dt);
-        watchdog::check_step_motion(
-            &self.p,
-            drift.vmax2,
-            self.r_min,
-            frac,
-            next,
-            t_next,
-            dt,
-            info,
-        )?;
+        watchdog::check_step_motion(&self.p, drift.vmax2, self.r_min, frac, step, time, dt, info)?;
         if drift.d2 > 0.25 * self.skin * self.skin {
             self.rebuild()?;
         }
