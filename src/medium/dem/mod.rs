@@ -4,10 +4,13 @@
 //! ([`watchdog`]), bed building and files ([`bed`], [`lammps`]), VTK output ([`vtk`]) and a
 //! throughput benchmark ([`bench`]).
 //!
-//! One step of [`DemWorld`]: [`DemWorld::begin_step`] (half kick + drift + neighbour
-//! rebuild if needed), [`DemWorld::compute_forces`] (contacts and walls), then any number of
+//! One step of [`DemWorld`]: [`DemWorld::begin_step`] (the previous step's owed second half
+//! kick, this step's half kick and drift in one pass, neighbour rebuild if needed),
+//! [`DemWorld::compute_forces`] (contacts and walls), then any number of
 //! [`DemWorld::add_force`] (the robot coupling adds its reactions here), then
-//! [`DemWorld::finish_step`] (second half kick + watchdog). [`DemWorld::step`] does all three.
+//! [`DemWorld::finish_step`] (the second half kick becomes owed; watchdog).
+//! [`DemWorld::step`] does all three. Readers between steps see the kicked state
+//! ([`DemWorld::synced`]).
 
 pub mod activity;
 pub mod bed;
