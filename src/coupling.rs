@@ -140,10 +140,20 @@ pub fn contact_force(
     f_n + f_t
 }
 
+/// What one link shape found in a coupling pass (buffers reused between passes).
+#[derive(Default)]
+struct ShapeScan {
+    candidates: Vec<ParticleView>,
+    /// (particle id, force on the particle, contact point), in candidate (id) order.
+    contacts: Vec<(u32, Vector, Vector)>,
+    max_overlap_ratio: f64,
+    tunnel: Option<TunnelCandidate>,
+}
+
 /// Reusable buffers for [`couple`].
 #[derive(Default)]
 pub struct Coupler {
-    candidates: Vec<ParticleView>,
+    scans: Vec<ShapeScan>,
     /// Thinnest dimension of each link's shapes (filled on the first pass).
     thinnest: Vec<Vec<f64>>,
     /// AABBs of every link shape in the last pass (the DEM's active region follows them).
@@ -151,8 +161,12 @@ pub struct Coupler {
 }
 
 impl Coupler {
-    /// Applies all body–particle contacts: forces onto the particles of `world` (after its
-    /// `compute_forces`), reactions added to `out` (one wrench per link).
+    /// Finds every sphere–shape contact, adds the forces to the particles and the reactions
+    /// to `out` (one wrench per link), and reports the pass.
+    ///
+    /// The shapes are scanned in parallel on the world's threads (the scan only reads the
+    /// world); the forces are then applied serially in shape order and, within a shape, in
+    /// particle-id order, so the sums are bitwise the same for any thread count.
     pub fn couple(
         &mut self,
         world: &mut DemWorld,
@@ -161,7 +175,6 @@ impl Coupler {
         law: &PairParams,
         out: &mut [Wrench],
     ) -> CouplingStats {
-        let mut stats = CouplingStats::default();
         if self.thinnest.len() != shapes.len() {
             self.thinnest = shapes
                 .iter()
@@ -174,47 +187,110 @@ impl Coupler {
                 })
                 .collect();
         }
-        let dt = world.dt();
+        // (link, shape, pose) of every shape, in link order
+        let jobs: Vec<(usize, usize, Pose)> = links
+            .iter()
+            .zip(shapes)
+            .enumerate()
+            .flat_map(|(li, (link, ls))| {
+                (0..ls.shapes.len()).map(move |si| (li, si, link.pose * ls.shapes[si].0))
+            })
+            .collect();
+        self.scans.resize_with(jobs.len(), ShapeScan::default);
         self.regions.clear();
-        let links_shapes = links.iter().zip(shapes).zip(out.iter_mut());
-        for (li, ((link, ls), wrench)) in links_shapes.enumerate() {
-            for (si, (local, shape)) in ls.shapes.iter().enumerate() {
-                let thinnest = self.thinnest[li][si];
-                let pose = link.pose * *local;
-                let aabb = shape.compute_aabb(&pose);
-                self.regions.push((aabb.mins, aabb.maxs));
-                self.candidates.clear();
-                let cands = &mut self.candidates;
-                world.for_each_in_aabb(aabb.mins, aabb.maxs, |p| cands.push(p));
-                self.candidates.sort_unstable_by_key(|p| p.id);
-                for p in &self.candidates {
-                    let rel_speed = (p.vel - link.point_velocity(p.pos)).length();
-                    let contact = body_sphere_contact(&pose, shape.as_ref(), p.pos, p.radius);
-                    let cand = TunnelCandidate {
-                        id: p.id,
-                        pos: p.pos,
-                        link: li,
-                        thinnest,
-                        rel_speed,
-                        ratio: rel_speed * dt / thinnest,
-                        inside: contact.is_some_and(|c| c.delta > p.radius),
-                    };
-                    if stats.tunnel.is_none_or(|t| cand.worse_than(&t)) {
-                        stats.tunnel = Some(cand);
-                    }
-                    let Some(c) = contact else {
-                        continue;
-                    };
-                    let f = contact_force(&c, p, link, law);
-                    world.add_force_at(p.id, f, c.point);
-                    wrench.add_force_at(-f, c.point, link.com);
-                    stats.contacts += 1;
-                    stats.max_overlap_ratio = stats.max_overlap_ratio.max(c.delta / p.radius);
-                    stats.force_on_particles += f;
+        for &(li, si, pose) in &jobs {
+            let aabb = shapes[li].shapes[si].1.compute_aabb(&pose);
+            self.regions.push((aabb.mins, aabb.maxs));
+        }
+        let dt = world.dt();
+        let thinnest = &self.thinnest;
+        let regions = &self.regions;
+        let w: &DemWorld = world;
+        let scan = |(k, sc): (usize, &mut ShapeScan)| {
+            let (li, si, pose) = jobs[k];
+            scan_shape(
+                w,
+                &links[li],
+                li,
+                &pose,
+                shapes[li].shapes[si].1.as_ref(),
+                thinnest[li][si],
+                regions[k],
+                dt,
+                law,
+                sc,
+            )
+        };
+        match world.pool() {
+            Some(pool) => pool.install(|| {
+                use rayon::prelude::*;
+                self.scans.par_iter_mut().enumerate().for_each(scan)
+            }),
+            None => self.scans.iter_mut().enumerate().for_each(scan),
+        }
+        let mut stats = CouplingStats::default();
+        for (&(li, _, _), sc) in jobs.iter().zip(&self.scans) {
+            for &(id, f, point) in &sc.contacts {
+                world.add_force_at(id, f, point);
+                out[li].add_force_at(-f, point, links[li].com);
+                stats.force_on_particles += f;
+            }
+            stats.contacts += sc.contacts.len();
+            stats.max_overlap_ratio = stats.max_overlap_ratio.max(sc.max_overlap_ratio);
+            if let Some(c) = sc.tunnel {
+                // the first worst in shape order, as one serial pass would find it
+                if stats.tunnel.is_none_or(|t| c.worse_than(&t)) {
+                    stats.tunnel = Some(c);
                 }
             }
         }
         stats
+    }
+}
+
+/// One shape's part of [`Coupler::couple`]: its candidates in id order, their contacts and
+/// forces, its worst tunnelling candidate.
+#[allow(clippy::too_many_arguments)]
+fn scan_shape(
+    world: &DemWorld,
+    link: &LinkState,
+    li: usize,
+    pose: &Pose,
+    shape: &dyn Shape,
+    thinnest: f64,
+    (lo, hi): (Vector, Vector),
+    dt: f64,
+    law: &PairParams,
+    sc: &mut ShapeScan,
+) {
+    sc.candidates.clear();
+    sc.contacts.clear();
+    sc.max_overlap_ratio = 0.0;
+    sc.tunnel = None;
+    let cands = &mut sc.candidates;
+    world.for_each_in_aabb(lo, hi, |p| cands.push(p));
+    sc.candidates.sort_unstable_by_key(|p| p.id);
+    for p in &sc.candidates {
+        let rel_speed = (p.vel - link.point_velocity(p.pos)).length();
+        let contact = body_sphere_contact(pose, shape, p.pos, p.radius);
+        let cand = TunnelCandidate {
+            id: p.id,
+            pos: p.pos,
+            link: li,
+            thinnest,
+            rel_speed,
+            ratio: rel_speed * dt / thinnest,
+            inside: contact.is_some_and(|c| c.delta > p.radius),
+        };
+        if sc.tunnel.is_none_or(|t| cand.worse_than(&t)) {
+            sc.tunnel = Some(cand);
+        }
+        let Some(c) = contact else {
+            continue;
+        };
+        let f = contact_force(&c, p, link, law);
+        sc.contacts.push((p.id, f, c.point));
+        sc.max_overlap_ratio = sc.max_overlap_ratio.max(c.delta / p.radius);
     }
 }
 

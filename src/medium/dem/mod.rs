@@ -722,6 +722,10 @@ impl DemWorld {
         self.dt = dt;
         Ok(())
     }
+    /// The world's thread pool (none for one thread or a small bed).
+    pub fn pool(&self) -> Option<&rayon::ThreadPool> {
+        self.pool.as_ref()
+    }
     pub fn dt_info(&self) -> DtInfo {
         self.dt_info
     }
