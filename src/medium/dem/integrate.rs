@@ -156,11 +156,17 @@ fn kick_drift_with<const OWED: bool>(
 /// [`kick_drift`] does first when the kick is owed, for a state that must be read at the step
 /// boundary (bitwise the same arithmetic).
 pub fn kick(p: &mut Particles, active: usize, dt: f64, g: Vector) {
-    let h = 0.5 * dt;
     for i in 0..active {
-        let a = p.force[i] * p.inv_mass[i] + g;
-        let hb = h * p.inv_inertia[i];
-        p.vel[i] += h * a;
-        p.omega[i] += hb * p.torque[i];
+        (p.vel[i], p.omega[i]) = half_kicked(p, i, dt, g);
     }
+}
+
+/// Velocity and angular velocity of slot `s` after a half kick with its current force and
+/// torque (the arithmetic of [`kick_drift`]'s kicks, which inline it on their chunk slices).
+#[inline]
+pub fn half_kicked(p: &Particles, s: usize, dt: f64, g: Vector) -> (Vector, Vector) {
+    let h = 0.5 * dt;
+    let a = p.force[s] * p.inv_mass[s] + g;
+    let hb = h * p.inv_inertia[s];
+    (p.vel[s] + h * a, p.omega[s] + hb * p.torque[s])
 }

@@ -217,6 +217,25 @@ impl DemWorld {
         let grid = Grid::new(&self.cfg.container, dmax + self.skin, &self.p.pos)?;
         let perm = grid::cell_order(&grid, &self.p.pos, &self.p.frozen);
         self.p.permute(&perm);
+        let keys = self.cell_keys(&grid);
+        self.install_lists(grid, &keys);
+        let na = self.nl.active;
+        self.p.force[na..].fill(Vector::ZERO);
+        self.p.torque[na..].fill(Vector::ZERO);
+        self.rebuilds += 1;
+        Ok(())
+    }
+
+    /// The grid sort key of every slot.
+    fn cell_keys(&self, grid: &Grid) -> Vec<u32> {
+        (0..self.p.len())
+            .map(|s| grid::sort_key(grid, self.p.pos[s], self.p.frozen[s]))
+            .collect()
+    }
+
+    /// Neighbour lists, cell starts and reference positions for the particles in their current
+    /// slot order (`keys` from [`cell_keys`](Self::cell_keys), sorted).
+    fn install_lists(&mut self, grid: Grid, keys: &[u32]) {
         self.nl = NeighbourList::build(
             &grid,
             &self.cfg.container,
@@ -226,17 +245,9 @@ impl DemWorld {
             self.skin,
             self.pool.as_ref(),
         );
-        let na = self.nl.active;
-        self.p.force[na..].fill(Vector::ZERO);
-        self.p.torque[na..].fill(Vector::ZERO);
-        let keys: Vec<u32> = (0..self.p.len())
-            .map(|s| grid::sort_key(&grid, self.p.pos[s], self.p.frozen[s]))
-            .collect();
-        self.cell_start = grid::key_starts(&grid, &keys);
+        self.cell_start = grid::key_starts(&grid, keys);
         self.grid = grid;
         self.x_ref.clone_from(&self.p.pos);
-        self.rebuilds += 1;
-        Ok(())
     }
 
     fn g(&self) -> Vector {
@@ -583,24 +594,11 @@ impl DemWorld {
         // same positions in the same slot order (no wrap, no sort: they were done then).
         let dmax = 2.0 * self.p.radius.iter().cloned().fold(0.0, f64::max);
         let grid = Grid::new(&self.cfg.container, dmax + self.skin, &self.p.pos)?;
-        let keys: Vec<u32> = (0..n)
-            .map(|s| grid::sort_key(&grid, self.p.pos[s], self.p.frozen[s]))
-            .collect();
+        let keys = self.cell_keys(&grid);
         if keys.windows(2).any(|k| k[0] > k[1]) {
             return Err(bad("the slots are not in the neighbour grid's cell order"));
         }
-        self.nl = NeighbourList::build(
-            &grid,
-            &self.cfg.container,
-            &self.p.pos,
-            &self.p.radius,
-            &self.p.frozen,
-            self.skin,
-            self.pool.as_ref(),
-        );
-        self.cell_start = grid::key_starts(&grid, &keys);
-        self.grid = grid;
-        self.x_ref.clone_from(&self.p.pos);
+        self.install_lists(grid, &keys);
         for (s, a) in arrays.iter().enumerate() {
             self.p.pos[s] = a[0];
             self.p.vel[s] = a[1];
@@ -669,14 +667,10 @@ impl DemWorld {
 
     /// Velocity and angular velocity of slot `s`, an owed half kick included.
     fn synced_velocity(&self, s: usize) -> (Vector, Vector) {
-        let p = &self.p;
         if self.kick_owed && s < self.nl.active {
-            let h = 0.5 * self.dt;
-            let a = p.force[s] * p.inv_mass[s] + self.g();
-            let hb = h * p.inv_inertia[s];
-            (p.vel[s] + h * a, p.omega[s] + hb * p.torque[s])
+            integrate::half_kicked(&self.p, s, self.dt, self.g())
         } else {
-            (p.vel[s], p.omega[s])
+            (self.p.vel[s], self.p.omega[s])
         }
     }
 
