@@ -270,9 +270,20 @@ fn scan_shape(
     let cands = &mut sc.candidates;
     world.for_each_in_aabb(lo, hi, |p| cands.push(p));
     sc.candidates.sort_unstable_by_key(|p| p.id);
+    // Most candidates of the world-frame AABB are clear of the shape; a sphere clear of the
+    // shape's local AABB (by more than 1 nm, against rounding) is clear of the shape, and the
+    // exact query is skipped for it.
+    let local = shape.compute_local_aabb();
     for p in &sc.candidates {
         let rel_speed = (p.vel - link.point_velocity(p.pos)).length();
-        let contact = body_sphere_contact(pose, shape, p.pos, p.radius);
+        let x = pose.inverse_transform_point(p.pos);
+        let clear =
+            crate::math::box_distance2(x, local.mins, local.maxs) > (p.radius + 1e-9).powi(2);
+        let contact = if clear {
+            None
+        } else {
+            body_sphere_contact(pose, shape, p.pos, p.radius)
+        };
         let cand = TunnelCandidate {
             id: p.id,
             pos: p.pos,

@@ -80,18 +80,3 @@ impl ActivityParams {
         Ok(())
     }
 }
-
-/// Squared distance from point `p` to the box `[lo, hi]` (0 inside).
-#[inline]
-pub fn box_distance2(
-    p: crate::math::Vector,
-    lo: crate::math::Vector,
-    hi: crate::math::Vector,
-) -> f64 {
-    let mut d2 = 0.0;
-    for a in 0..3 {
-        let e = (lo[a] - p[a]).max(p[a] - hi[a]).max(0.0);
-        d2 += e * e;
-    }
-    d2
-}

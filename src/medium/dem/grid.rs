@@ -141,16 +141,19 @@ pub fn sort_key(grid: &Grid, p: Vector, frozen: bool) -> u32 {
     (grid.cell_of(p) + if frozen { grid.cell_count() } else { 0 }) as u32
 }
 
-/// Slot permutation that sorts particles by [`sort_key`] (counting sort, stable in slot
-/// order): active particles by cell, then frozen particles by cell.
-pub fn cell_order(grid: &Grid, pos: &[Vector], frozen: &[bool]) -> Vec<u32> {
-    let keys: Vec<u32> = pos
-        .iter()
+/// The [`sort_key`] of every particle.
+pub fn sort_keys(grid: &Grid, pos: &[Vector], frozen: &[bool]) -> Vec<u32> {
+    pos.iter()
         .zip(frozen)
         .map(|(&p, &f)| sort_key(grid, p, f))
-        .collect();
-    let mut count = key_starts(grid, &keys);
-    let mut perm = vec![0u32; pos.len()];
+        .collect()
+}
+
+/// Slot permutation that sorts particles by their `keys` (counting sort, stable in slot
+/// order): active particles by cell, then frozen particles by cell.
+pub fn key_order(grid: &Grid, keys: &[u32]) -> Vec<u32> {
+    let mut count = key_starts(grid, keys);
+    let mut perm = vec![0u32; keys.len()];
     for (slot, &c) in keys.iter().enumerate() {
         perm[count[c as usize] as usize] = slot as u32;
         count[c as usize] += 1;
@@ -200,22 +203,24 @@ pub struct NeighbourList {
 impl NeighbourList {
     /// Builds lists of all pairs closer than `r_i + r_j + skin` (surface gap < skin) with at
     /// least one active partner, each pair once (in the list of its lower slot, which is the
-    /// active one). Particles must already be sorted by [`cell_order`].
+    /// active one). Particles must already be sorted by their sort `keys` ([`key_order`]);
+    /// `cell_start` is [`key_starts`] of those keys.
+    ///
+    /// Cells are numbered with z fastest, so the three cells stacked in z at one (x, y) hold a
+    /// contiguous run of slots: the search visits 9 such columns (not 27 cells), and starts
+    /// each active column at slot `i + 1`, which skips the pairs listed by lower slots without
+    /// testing them.
+    #[allow(clippy::too_many_arguments)]
     pub fn build(
         grid: &Grid,
         c: &Container,
         pos: &[Vector],
         radius: &[f64],
-        frozen: &[bool],
+        keys: &[u32],
+        cell_start: &[u32],
         skin: f64,
         pool: Option<&rayon::ThreadPool>,
     ) -> NeighbourList {
-        let keys: Vec<u32> = pos
-            .iter()
-            .zip(frozen)
-            .map(|(&p, &f)| sort_key(grid, p, f))
-            .collect();
-        let cell_start = key_starts(grid, &keys);
         let ncell = grid.cell_count();
         let n = cell_start[ncell] as usize; // active particles
         let strips = strips_of(grid, &cell_start[..=ncell]);
@@ -240,46 +245,37 @@ impl NeighbourList {
                 let ri = radius[i] + skin;
                 one_sided.clear();
                 let [cx, cy, cz] = grid.coords(keys[i] as usize);
-                for dz in -1i64..=1 {
-                    let z = cz as i64 + dz;
-                    if z < 0 || z >= nz as i64 {
-                        continue;
-                    }
-                    for dy in -1i64..=1 {
-                        let (y, sy) = match wrap_axis(cy as i64 + dy, ny, c.periodic[1]) {
+                let (zlo, zhi) = (cz.saturating_sub(1), (cz + 1).min(nz - 1));
+                for dy in -1i64..=1 {
+                    let (y, sy) = match wrap_axis(cy as i64 + dy, ny, c.periodic[1]) {
+                        Some(v) => v,
+                        None => continue,
+                    };
+                    for dx in -1i64..=1 {
+                        let (x, sx) = match wrap_axis(cx as i64 + dx, nx, c.periodic[0]) {
                             Some(v) => v,
                             None => continue,
                         };
-                        for dx in -1i64..=1 {
-                            let (x, sx) = match wrap_axis(cx as i64 + dx, nx, c.periodic[0]) {
-                                Some(v) => v,
-                                None => continue,
-                            };
-                            let sh = (sx + 3 * sy) as usize;
-                            let cell = grid.index([x, y, z as usize]);
-                            let xs = xi - shifts[sh];
-                            let (a, b) = (cell_start[cell], cell_start[cell + 1]);
-                            for j in a..b {
-                                let ju = j as usize;
-                                if ju <= i {
-                                    continue;
-                                }
-                                let cut = ri + radius[ju];
-                                if (xs - pos[ju]).length_squared() < cut * cut {
-                                    let e = j | ((sh as u32) << SLOT_BITS);
-                                    if j < near_end {
-                                        list.push(e);
-                                    } else {
-                                        far.push((i as u32, e));
-                                    }
+                        let sh = (sx + 3 * sy) as usize;
+                        let column = grid.index([x, y, 0]);
+                        let (c0, c1) = (column + zlo, column + zhi + 1);
+                        let xs = xi - shifts[sh];
+                        let tag = (sh as u32) << SLOT_BITS;
+                        let first = cell_start[c0].max(i as u32 + 1);
+                        for j in first..cell_start[c1] {
+                            let cut = ri + radius[j as usize];
+                            if (xs - pos[j as usize]).length_squared() < cut * cut {
+                                if j < near_end {
+                                    list.push(j | tag);
+                                } else {
+                                    far.push((i as u32, j | tag));
                                 }
                             }
-                            let (a, b) = (cell_start[ncell + cell], cell_start[ncell + cell + 1]);
-                            for j in a..b {
-                                let cut = ri + radius[j as usize];
-                                if (xs - pos[j as usize]).length_squared() < cut * cut {
-                                    one_sided.push(j | ONE_SIDED | ((sh as u32) << SLOT_BITS));
-                                }
+                        }
+                        for j in cell_start[ncell + c0]..cell_start[ncell + c1] {
+                            let cut = ri + radius[j as usize];
+                            if (xs - pos[j as usize]).length_squared() < cut * cut {
+                                one_sided.push(j | ONE_SIDED | tag);
                             }
                         }
                     }
@@ -380,5 +376,95 @@ fn wrap_axis(k: i64, n: usize, periodic: bool) -> Option<(usize, i64)> {
         periodic.then_some((0, 2))
     } else {
         Some((k as usize, 1))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every pair within the cutoff of a dense random packing (overlaps allowed), periodic in
+    /// x, walled in y, a third of the particles frozen: the lists hold exactly the pairs a
+    /// brute-force scan over all pairs and all nine images finds, each once, with the right
+    /// image and the one-sided flag exactly on the frozen partners.
+    #[test]
+    fn lists_match_brute_force_with_periodic_images_and_frozen_particles() {
+        let c = Container {
+            size: [0.06, 0.04, 0.05],
+            periodic: [true, false],
+        };
+        let skin = 0.0006;
+        let mut seed = 12345u64;
+        let mut rnd = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let n = 2500;
+        let (mut pos, mut radius, mut frozen) = (vec![], vec![], vec![]);
+        for _ in 0..n {
+            pos.push(Vector::new(
+                rnd() * c.size[0],
+                rnd() * c.size[1],
+                rnd() * c.size[2],
+            ));
+            radius.push(0.0025 + 0.001 * rnd());
+            frozen.push(rnd() < 0.33);
+        }
+        let grid = Grid::new(&c, 0.007 + skin, &pos).unwrap();
+        let keys = sort_keys(&grid, &pos, &frozen);
+        let perm = key_order(&grid, &keys);
+        let pos: Vec<Vector> = perm.iter().map(|&k| pos[k as usize]).collect();
+        let radius: Vec<f64> = perm.iter().map(|&k| radius[k as usize]).collect();
+        let frozen: Vec<bool> = perm.iter().map(|&k| frozen[k as usize]).collect();
+        let keys: Vec<u32> = perm.iter().map(|&k| keys[k as usize]).collect();
+        let starts = key_starts(&grid, &keys);
+        let nl = NeighbourList::build(&grid, &c, &pos, &radius, &keys, &starts, skin, None);
+
+        let active = frozen.iter().filter(|f| !**f).count();
+        assert_eq!(nl.active, active);
+        let mut found = Vec::new();
+        for i in 0..active {
+            for &e in &nl.entries[nl.start[i] as usize..nl.start[i + 1] as usize] {
+                found.push((i as u32, e));
+            }
+        }
+        found.extend(nl.far_i.iter().copied().zip(nl.far_e.iter().copied()));
+        let mut found: Vec<(u32, u32, u32, bool)> = found
+            .into_iter()
+            .map(|(i, e)| (i, e & SLOT_MASK, e >> SLOT_BITS, e & ONE_SIDED != 0))
+            .collect();
+        found.sort_unstable();
+
+        let shifts = c.shifts();
+        let mut expected = Vec::new();
+        for i in 0..active {
+            for j in i + 1..n {
+                for (sh, s) in shifts.iter().enumerate() {
+                    if sh / 3 != 1 {
+                        continue; // walled in y: no image
+                    }
+                    let cut = radius[i] + radius[j] + skin;
+                    if (pos[i] - *s - pos[j]).length_squared() < cut * cut {
+                        expected.push((i as u32, j as u32, sh as u32, frozen[j]));
+                    }
+                }
+            }
+        }
+        expected.sort_unstable();
+        assert!(
+            expected.len() > 5 * n,
+            "a dense test: {} pairs",
+            expected.len()
+        );
+        let missing: Vec<_> = expected.iter().filter(|e| !found.contains(e)).collect();
+        let extra: Vec<_> = found.iter().filter(|e| !expected.contains(e)).collect();
+        assert!(
+            missing.is_empty() && extra.is_empty() && found.len() == expected.len(),
+            "missing {missing:?}, extra {extra:?} (found {}, expected {})",
+            found.len(),
+            expected.len()
+        );
     }
 }

@@ -210,15 +210,18 @@ impl DemWorld {
 
     /// Wraps, sorts by cell and rebuilds the Verlet lists.
     fn rebuild(&mut self) -> Result<()> {
-        for x in self.p.pos.iter_mut() {
+        // (frozen particles do not move: they were wrapped when they last moved)
+        let na = self.nl.active;
+        for x in self.p.pos[..na].iter_mut() {
             *x = self.cfg.container.wrap(*x);
         }
         let dmax = 2.0 * self.p.radius.iter().cloned().fold(0.0, f64::max);
         let grid = Grid::new(&self.cfg.container, dmax + self.skin, &self.p.pos)?;
-        let perm = grid::cell_order(&grid, &self.p.pos, &self.p.frozen);
-        self.p.permute(&perm);
         let keys = self.cell_keys(&grid);
-        self.install_lists(grid, &keys);
+        let perm = grid::key_order(&grid, &keys);
+        self.p.permute(&perm);
+        let sorted: Vec<u32> = perm.iter().map(|&s| keys[s as usize]).collect();
+        self.install_lists(grid, &sorted);
         let na = self.nl.active;
         self.p.force[na..].fill(Vector::ZERO);
         self.p.torque[na..].fill(Vector::ZERO);
@@ -228,24 +231,23 @@ impl DemWorld {
 
     /// The grid sort key of every slot.
     fn cell_keys(&self, grid: &Grid) -> Vec<u32> {
-        (0..self.p.len())
-            .map(|s| grid::sort_key(grid, self.p.pos[s], self.p.frozen[s]))
-            .collect()
+        grid::sort_keys(grid, &self.p.pos, &self.p.frozen)
     }
 
     /// Neighbour lists, cell starts and reference positions for the particles in their current
     /// slot order (`keys` from [`cell_keys`](Self::cell_keys), sorted).
     fn install_lists(&mut self, grid: Grid, keys: &[u32]) {
+        self.cell_start = grid::key_starts(&grid, keys);
         self.nl = NeighbourList::build(
             &grid,
             &self.cfg.container,
             &self.p.pos,
             &self.p.radius,
-            &self.p.frozen,
+            keys,
+            &self.cell_start,
             self.skin,
             self.pool.as_ref(),
         );
-        self.cell_start = grid::key_starts(&grid, keys);
         self.grid = grid;
         self.x_ref.clone_from(&self.p.pos);
     }
@@ -432,7 +434,7 @@ impl DemWorld {
             let reach = a.wake_distance_m + self.p.radius[s];
             let near = regions.iter().any(|&(lo, hi)| {
                 let xi = self.nearest_image(x, 0.5 * (lo + hi));
-                activity::box_distance2(xi, lo, hi) <= reach * reach
+                crate::math::box_distance2(xi, lo, hi) <= reach * reach
             });
             let id = self.p.id[s] as usize;
             if self.p.frozen[s] {
