@@ -8,8 +8,8 @@
 
 mod common;
 
+use sandswim::math::box_distance2;
 use sandswim::math::Vector;
-use sandswim::medium::dem::activity::box_distance2;
 use sandswim::medium::dem::bench::reference_bed;
 use sandswim::medium::dem::particles::SplitMix64;
 use sandswim::medium::dem::{build_bed, ActivityParams, Bed, BedSpec, DemWorld};
