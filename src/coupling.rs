@@ -18,7 +18,8 @@
 //! point goes into the link's [`Wrench`] (torque about the link COM). Equal, opposite and
 //! collinear, so the coupling conserves linear and angular momentum exactly.
 //!
-//! Deterministic: links, shapes in their order; candidates of each shape sorted by particle id.
+//! Deterministic: links, shapes in their order; the contacts of each shape applied in particle
+//! id order.
 //!
 //! Tunnelling watch: every candidate sphere's speed relative to the link's material point at
 //! its centre, times dt, is compared with the shape's thinnest dimension
@@ -66,6 +67,12 @@ pub struct TunnelCandidate {
 impl TunnelCandidate {
     fn worse_than(&self, o: &TunnelCandidate) -> bool {
         (self.inside, self.ratio) > (o.inside, o.ratio)
+    }
+
+    /// [`worse_than`](Self::worse_than), ties to the lower particle id: within one shape's
+    /// scan the pick then does not depend on the order the grid yields the candidates in.
+    fn worse_or_tied_lower_id(&self, o: &TunnelCandidate) -> bool {
+        self.worse_than(o) || ((self.inside, self.ratio) == (o.inside, o.ratio) && self.id < o.id)
     }
 }
 
@@ -269,7 +276,6 @@ fn scan_shape(
     sc.tunnel = None;
     let cands = &mut sc.candidates;
     world.for_each_in_aabb(lo, hi, |p| cands.push(p));
-    sc.candidates.sort_unstable_by_key(|p| p.id);
     // Most candidates of the world-frame AABB are clear of the shape; a sphere clear of the
     // shape's local AABB (by more than 1 nm, against rounding) is clear of the shape, and the
     // exact query is skipped for it.
@@ -293,7 +299,7 @@ fn scan_shape(
             ratio: rel_speed * dt / thinnest,
             inside: contact.is_some_and(|c| c.delta > p.radius),
         };
-        if sc.tunnel.is_none_or(|t| cand.worse_than(&t)) {
+        if sc.tunnel.is_none_or(|t| cand.worse_or_tied_lower_id(&t)) {
             sc.tunnel = Some(cand);
         }
         let Some(c) = contact else {
@@ -303,6 +309,8 @@ fn scan_shape(
         sc.contacts.push((p.id, f, c.point));
         sc.max_overlap_ratio = sc.max_overlap_ratio.max(c.delta / p.radius);
     }
+    // applied in id order (a particle is found once per shape), whatever the grid's slot order
+    sc.contacts.sort_unstable_by_key(|c| c.0);
 }
 
 /// Ids of the particles of `world` that overlap any link shape (sorted, no duplicates).
