@@ -69,9 +69,10 @@ impl Medium for DemMedium {
         out: &mut [Wrench],
     ) -> Result<()> {
         let start = std::time::Instant::now();
+        let (coupler, law) = (&mut self.coupler, &self.law);
         self.last = self
-            .coupler
-            .couple(&mut self.world, links, shapes, &self.law, out);
+            .world
+            .in_pool(|w| coupler.couple(w, links, shapes, law, out));
         self.coupling_s += start.elapsed().as_secs_f64();
         if let Some(t) = self.last.tunnel {
             let frac = self.world.config().watchdog.max_tunnel_fraction;
@@ -108,9 +109,12 @@ impl Medium for DemMedium {
                  the DEM step must equal the scene's time.dt_s"
             )));
         }
-        self.world.begin_step()?;
-        self.world.update_activity(&self.coupler.regions)?;
-        self.world.compute_forces()
+        let regions = &self.coupler.regions;
+        self.world.in_pool(|w| {
+            w.begin_step()?;
+            w.update_activity(regions)?;
+            w.compute_forces()
+        })
     }
 
     fn active_fraction(&self) -> Option<f64> {

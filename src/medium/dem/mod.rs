@@ -89,7 +89,8 @@ pub struct DemWorld {
     x_ref: Vec<Vector>,
     /// None: run serially on the caller's thread (1 thread, or too few particles to split;
     /// results are identical either way, and this avoids a cross-thread hand-off per phase).
-    pool: Option<rayon::ThreadPool>,
+    /// Shared so that [`in_pool`](Self::in_pool) can run the world itself on it.
+    pool: Option<std::sync::Arc<rayon::ThreadPool>>,
     dt: f64,
     dt_info: DtInfo,
     skin: f64,
@@ -154,14 +155,14 @@ impl DemWorld {
         let p_r_min = p.radius.iter().cloned().fold(f64::INFINITY, f64::min);
         let domain = watchdog::Domain::new(cfg.container, &p, cfg.watchdog.ceiling_heights);
         let pool = if cfg.threads > 1 && p.len() > 2048 {
-            Some(
+            Some(std::sync::Arc::new(
                 rayon::ThreadPoolBuilder::new()
                     .num_threads(cfg.threads)
                     .build()
                     .map_err(|e| {
                         Error::run(format!("cannot start {} DEM threads: {e}", cfg.threads))
                     })?,
-            )
+            ))
         } else {
             None
         };
@@ -246,7 +247,7 @@ impl DemWorld {
             keys,
             &self.cell_start,
             self.skin,
-            self.pool.as_ref(),
+            self.pool.as_deref(),
         );
         self.grid = grid;
         self.x_ref.clone_from(&self.p.pos);
@@ -268,7 +269,7 @@ impl DemWorld {
             self.dt,
             g,
             owed,
-            self.pool.as_ref(),
+            self.pool.as_deref(),
         );
         self.forces_cleared = true;
         let (step, time, dt, info) = (self.step, self.time, self.dt, &self.dt_info);
@@ -288,7 +289,7 @@ impl DemWorld {
     pub fn compute_forces(&mut self) -> Result<()> {
         let ctx = ctx_of(&self.cfg, self.r_min);
         let cleared = std::mem::take(&mut self.forces_cleared);
-        let worst = forces::compute(&mut self.p, &self.nl, &ctx, self.pool.as_ref(), cleared);
+        let worst = forces::compute(&mut self.p, &self.nl, &ctx, self.pool.as_deref(), cleared);
         self.last_overlap = worst;
         if worst.ratio.is_nan() || worst.ratio > self.cfg.watchdog.max_overlap {
             return Err(watchdog::overlap(
@@ -649,9 +650,23 @@ impl DemWorld {
 
     /// One full step with no external forces.
     pub fn step(&mut self) -> Result<()> {
-        self.begin_step()?;
-        self.compute_forces()?;
-        self.finish_step()
+        self.in_pool(|w| {
+            w.begin_step()?;
+            w.compute_forces()?;
+            w.finish_step()
+        })
+    }
+
+    /// Runs `f` on one of the world's pool threads (directly without a pool). The parallel
+    /// passes inside then start from a pool thread, which costs far less than a call from
+    /// outside the pool into it (an injected job and a blocking wait, ≈ 10–20 µs with its two
+    /// thread wake-ups) — a few per cent of a step on small or mostly frozen beds. Same work,
+    /// same split into tasks: results are unchanged.
+    pub fn in_pool<R: Send>(&mut self, f: impl FnOnce(&mut Self) -> R + Send) -> R {
+        match self.pool.clone() {
+            Some(pool) => pool.install(|| f(self)),
+            None => f(self),
+        }
     }
 
     /// `n` steps.
@@ -720,7 +735,7 @@ impl DemWorld {
     }
     /// The world's thread pool (none for one thread or a small bed).
     pub fn pool(&self) -> Option<&rayon::ThreadPool> {
-        self.pool.as_ref()
+        self.pool.as_deref()
     }
     pub fn dt_info(&self) -> DtInfo {
         self.dt_info
