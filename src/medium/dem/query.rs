@@ -30,7 +30,9 @@ impl DemWorld {
     }
 
     /// Calls `f` for every particle whose sphere may touch the box `[lo, hi]` (spheres whose
-    /// centre lies within `lo − r … hi + r`), with the periodic image nearest the box.
+    /// centre lies within `lo − r … hi + r`), with its periodic image at the box (nearest the
+    /// box centre where the box spans a whole periodic length). The order of the calls is the
+    /// grid's (z-columns); callers that need another sort.
     /// Uses the grid of the last rebuild; particles moved less than skin/2 since.
     pub fn for_each_in_aabb(&self, lo: Vector, hi: Vector, mut f: impl FnMut(ParticleView)) {
         let rmax = 0.5 * self.grid_min_cell_diameter();
@@ -57,29 +59,48 @@ impl DemWorld {
             };
         }
         let centre = 0.5 * (lo + hi);
-        for z in range[2].0..=range[2].1 {
-            for y in range[1].0..=range[1].1 {
-                for x in range[0].0..=range[0].1 {
-                    let (xu, yu) = (x.rem_euclid(g.n[0] as i64), y.rem_euclid(g.n[1] as i64));
-                    let cell = g.index([xu as usize, yu as usize, z as usize]);
-                    let frozen_cell = cell + g.cell_count();
-                    let active = self.cell_start[cell]..self.cell_start[cell + 1];
-                    let frozen = self.cell_start[frozen_cell]..self.cell_start[frozen_cell + 1];
-                    for s in active.chain(frozen) {
-                        let s = s as usize;
-                        let pos = self.nearest_image(self.p.pos[s], centre);
-                        let r = self.p.radius[s];
-                        let inside = (0..3).all(|a| pos[a] >= lo[a] - r && pos[a] <= hi[a] + r);
-                        if inside {
-                            f(ParticleView {
-                                id: self.p.id[s],
-                                pos,
-                                vel: self.p.vel[s],
-                                omega: self.p.omega[s],
-                                radius: r,
-                                mass: self.p.mass(s),
-                            });
+        // The image of a particle found in the unwrapped cell column k·n + c (k whole boxes
+        // away) is its position + k·L: one shift per column instead of a division and a
+        // rounding per particle (the same arithmetic as `nearest_image`, which gives the same
+        // image for any box narrower than the periodic length). An axis whose range covers
+        // the whole box is not unwrapped: there each particle takes its image nearest the
+        // box centre, as `nearest_image` does.
+        let full = [0, 1].map(|a| c.periodic[a] && range[a] == (0, g.n[a] as i64 - 1));
+        let (z0, z1) = (range[2].0 as usize, range[2].1 as usize);
+        for y in range[1].0..=range[1].1 {
+            for x in range[0].0..=range[0].1 {
+                let n = [g.n[0] as i64, g.n[1] as i64];
+                let (xu, yu) = (x.rem_euclid(n[0]), y.rem_euclid(n[1]));
+                // whole boxes to go back by, as `nearest_image`'s rounded quotient
+                let back = [(xu - x) / n[0], (yu - y) / n[1]].map(|k| k as f64);
+                // cells are numbered with z fastest: the column's cells are one slot run
+                let column = g.index([xu as usize, yu as usize, 0]);
+                let (c0, c1) = (column + z0, column + z1 + 1);
+                let nc = g.cell_count();
+                let active = self.cell_start[c0]..self.cell_start[c1];
+                let frozen = self.cell_start[nc + c0]..self.cell_start[nc + c1];
+                for s in active.chain(frozen) {
+                    let s = s as usize;
+                    let mut pos = self.p.pos[s];
+                    for a in 0..2 {
+                        if full[a] {
+                            let l = c.size[a];
+                            pos[a] -= l * ((pos[a] - centre[a]) / l).round();
+                        } else if c.periodic[a] {
+                            pos[a] -= c.size[a] * back[a];
                         }
+                    }
+                    let r = self.p.radius[s];
+                    let inside = (0..3).all(|a| pos[a] >= lo[a] - r && pos[a] <= hi[a] + r);
+                    if inside {
+                        f(ParticleView {
+                            id: self.p.id[s],
+                            pos,
+                            vel: self.p.vel[s],
+                            omega: self.p.omega[s],
+                            radius: r,
+                            mass: self.p.mass(s),
+                        });
                     }
                 }
             }
