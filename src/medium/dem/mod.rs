@@ -658,9 +658,8 @@ impl DemWorld {
     }
 
     /// Runs `f` on one of the world's pool threads (directly without a pool). The parallel
-    /// passes inside then start from a pool thread, which costs far less than a call from
-    /// outside the pool into it (an injected job and a blocking wait, ≈ 10–20 µs with its two
-    /// thread wake-ups) — a few per cent of a step on small or mostly frozen beds. Same work,
+    /// passes inside then start from a pool thread instead of each calling into the pool from
+    /// outside (an injected job and a blocking wait, two thread wake-ups per pass). Same work,
     /// same split into tasks: results are unchanged.
     pub fn in_pool<R: Send>(&mut self, f: impl FnOnce(&mut Self) -> R + Send) -> R {
         match self.pool.clone() {
