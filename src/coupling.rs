@@ -151,7 +151,7 @@ pub fn contact_force(
 #[derive(Default)]
 struct ShapeScan {
     candidates: Vec<ParticleView>,
-    /// (particle id, force on the particle, contact point), in candidate (id) order.
+    /// (particle id, force on the particle, contact point), sorted by particle id.
     contacts: Vec<(u32, Vector, Vector)>,
     max_overlap_ratio: f64,
     tunnel: Option<TunnelCandidate>,
@@ -255,8 +255,9 @@ impl Coupler {
     }
 }
 
-/// One shape's part of [`Coupler::couple`]: its candidates in id order, their contacts and
-/// forces, its worst tunnelling candidate.
+/// One shape's part of [`Coupler::couple`]: its candidates (in the grid's order), their
+/// contacts and forces (then sorted by particle id), its worst tunnelling candidate (ties to
+/// the lower id).
 #[allow(clippy::too_many_arguments)]
 fn scan_shape(
     world: &DemWorld,

@@ -67,16 +67,16 @@ impl DemWorld {
         // box centre, as `nearest_image` does.
         let full = [0, 1].map(|a| c.periodic[a] && range[a] == (0, g.n[a] as i64 - 1));
         let (z0, z1) = (range[2].0 as usize, range[2].1 as usize);
+        let n = [g.n[0] as i64, g.n[1] as i64];
+        let nc = g.cell_count();
         for y in range[1].0..=range[1].1 {
             for x in range[0].0..=range[0].1 {
-                let n = [g.n[0] as i64, g.n[1] as i64];
                 let (xu, yu) = (x.rem_euclid(n[0]), y.rem_euclid(n[1]));
                 // whole boxes to go back by, as `nearest_image`'s rounded quotient
                 let back = [(xu - x) / n[0], (yu - y) / n[1]].map(|k| k as f64);
                 // cells are numbered with z fastest: the column's cells are one slot run
                 let column = g.index([xu as usize, yu as usize, 0]);
                 let (c0, c1) = (column + z0, column + z1 + 1);
-                let nc = g.cell_count();
                 let active = self.cell_start[c0]..self.cell_start[c1];
                 let frozen = self.cell_start[nc + c0]..self.cell_start[nc + c1];
                 for s in active.chain(frozen) {
