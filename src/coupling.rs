@@ -458,7 +458,7 @@ mod world_tests {
         // contact point 2 mm to +x of the centre, written in the image one period to the left
         let at = Vector::new(0.101 - 0.1, 0.05, 0.05);
         w.add_force_at(0, f, at);
-        let t = w.particles().torque[0];
+        let t = w.particles().torque[0].vec();
         let expected = Vector::new(0.002, 0.0, 0.0).cross(f);
         assert!((t - expected).length() < 1e-12, "{t:?} vs {expected:?}");
     }

@@ -61,6 +61,16 @@ impl Container {
         p
     }
 
+    /// Whether the sphere touches any wall: the cheap test before [`Self::for_each_wall_contact`]
+    /// (true exactly when that calls its closure at least once).
+    #[inline(always)]
+    pub fn near_wall(&self, x: Vector, r: f64) -> bool {
+        let lo = x.z < r;
+        let xs = !self.periodic[0] && (x.x < r || self.size[0] - x.x < r);
+        let ys = !self.periodic[1] && (x.y < r || self.size[1] - x.y < r);
+        lo | xs | ys
+    }
+
     /// Calls `f(wall, δ, n, lever)` for every wall the sphere (centre `x`, radius `r`) touches;
     /// `n` is the wall's inward normal and `lever = r − δ` the distance centre → contact point.
     #[inline(always)]

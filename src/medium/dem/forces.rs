@@ -13,7 +13,7 @@
 use super::contact::PairParams;
 use super::container::{wall_contact, Container};
 use super::grid::{NeighbourList, ONE_SIDED, SLOT_BITS, SLOT_MASK};
-use super::particles::Particles;
+use super::particles::{Acc, Particles};
 use crate::math::Vector;
 use rayon::prelude::*;
 
@@ -63,8 +63,8 @@ pub struct PairInput<'a> {
 /// Force and torque arrays shared by the strip tasks (opaque outside this module).
 #[derive(Clone, Copy)]
 pub struct Out {
-    force: *mut Vector,
-    torque: *mut Vector,
+    force: *mut Acc,
+    torque: *mut Acc,
     len: usize,
 }
 // SAFETY: tasks running at the same time write disjoint slot ranges (strips of one colour are
@@ -73,7 +73,7 @@ unsafe impl Send for Out {}
 unsafe impl Sync for Out {}
 
 impl Out {
-    /// The force and torque arrays as flat f64 (x, y, z per slot), for the intrinsics kernel.
+    /// The force and torque arrays as flat f64 (x, y, z, 0 per slot), for the intrinsics kernel.
     pub(super) fn raw(&self) -> (*mut f64, *mut f64) {
         (self.force as *mut f64, self.torque as *mut f64)
     }
@@ -135,9 +135,9 @@ pub fn compute_with(
         radius,
         inv_mass,
     };
-    let zero = |(f, t): (&mut [Vector], &mut [Vector])| {
-        f.fill(Vector::ZERO);
-        t.fill(Vector::ZERO);
+    let zero = |(f, t): (&mut [Acc], &mut [Acc])| {
+        f.fill(Acc::ZERO);
+        t.fill(Acc::ZERO);
     };
     const ZCHUNK: usize = 8192;
     // frozen particles (slots from nl.active on) keep zero force: they do not move
@@ -435,8 +435,16 @@ pub(super) unsafe fn wall_and_damping(
         radius,
         inv_mass,
     } = inp;
+    let damped = ctx.damping > 0.0;
     for i in lo..hi {
-        let (xi, v, ri) = (pos[i], vel[i], radius[i]);
+        let (xi, ri) = (pos[i], radius[i]);
+        // most particles touch no wall: skip them before anything else is loaded (adding the
+        // zero force changes no bit: the sums start at +0.0, and IEEE addition turns +0.0
+        // into −0.0 only by adding −0.0 to −0.0)
+        if !damped && !ctx.container.near_wall(xi, ri) {
+            continue;
+        }
+        let v = vel[i];
         let (mut f, mut t) = (Vector::ZERO, Vector::ZERO);
         let mut wd = f64::NEG_INFINITY;
         ctx.container.for_each_wall_contact(xi, ri, |_, dw, n| {
@@ -448,7 +456,7 @@ pub(super) unsafe fn wall_and_damping(
         if wd > worst.0 {
             worst = (wd, i);
         }
-        if ctx.damping > 0.0 {
+        if damped {
             f -= ctx.damping / inv_mass[i] * v;
         }
         out.add(i, f, t);
@@ -530,7 +538,7 @@ mod tests {
         let wb = compute_with(portable_kernel(), &mut b, nl, &ctx, None, false);
         assert_eq!(wa.ratio.to_bits(), wb.ratio.to_bits());
         assert_eq!(wa.slot, wb.slot);
-        let bits = |v: &[Vector]| -> Vec<u64> {
+        let bits = |v: &[Acc]| -> Vec<u64> {
             v.iter()
                 .flat_map(|x| [x.x, x.y, x.z])
                 .map(f64::to_bits)
@@ -538,7 +546,7 @@ mod tests {
         };
         assert_eq!(bits(&a.force), bits(&b.force));
         assert_eq!(bits(&a.torque), bits(&b.torque));
-        assert!(a.force.iter().filter(|f| f.length() > 0.0).count() > a.len() / 2);
+        assert!(a.force.iter().filter(|f| f.vec().length() > 0.0).count() > a.len() / 2);
     }
 
     /// Newton's third law: the contact forces sum to zero up to rounding, so only walls
@@ -551,9 +559,9 @@ mod tests {
         let cfg = w.config();
         let ctx = crate::medium::dem::ctx_of(cfg, 0.003);
         compute(&mut p, w.neighbour_list(), &ctx, None, false);
-        let total: Vector = p.force.iter().copied().sum();
+        let total: Vector = p.force.iter().map(|f| f.vec()).sum();
         let floor = wall_reactions(&p, &ctx)[0];
-        let scale: f64 = p.force.iter().map(|f| f.length()).sum();
+        let scale: f64 = p.force.iter().map(|f| f.vec().length()).sum();
         // rounding of ~1e5 terms of relative size 1e-16 each
         assert!(
             (total - floor).length() < 1e-12 * scale,

@@ -16,11 +16,14 @@
 
 use super::forces::{wall_and_damping, ForceCtx, Out, PairInput, FAR_SHIFT};
 use super::grid::{NeighbourList, ONE_SIDED, SLOT_BITS, SLOT_MASK};
+use super::particles::Acc;
 use crate::math::Vector;
 use std::arch::x86_64::*;
 
-// The gathers read a `Vector` as three consecutive f64.
+// The gathers read a `Vector` as three consecutive f64; the scatters an `Acc` as four,
+// 32-byte aligned.
 const _: () = assert!(std::mem::size_of::<Vector>() == 24);
+const _: () = assert!(std::mem::size_of::<Acc>() == 32 && std::mem::align_of::<Acc>() == 32);
 
 /// Loads `v[idx[l]]` for the four lanes as (x, y, z) registers.
 #[inline(always)]
@@ -48,47 +51,35 @@ unsafe fn gather1(v: *const f64, idx: [usize; 4]) -> __m256d {
     _mm256_insertf128_pd::<1>(_mm256_castpd128_pd256(lo), hi)
 }
 
-/// Lane-major view of (x, y, z) registers: `xy[l]` holds lane l's (x, y), `z[l]` (in the low
-/// half) its z.
-struct Lanes {
-    xy: [__m128d; 4],
-    z: [__m128d; 4],
+/// Lane-major view of (x, y, z) registers: lane l's (x, y, z, 0), the layout of
+/// [`Acc`](super::particles::Acc).
+#[inline(always)]
+unsafe fn lanes(x: __m256d, y: __m256d, z: __m256d) -> [__m256d; 4] {
+    let zero = _mm256_setzero_pd();
+    let xy02 = _mm256_unpacklo_pd(x, y); // x0 y0 x2 y2
+    let xy13 = _mm256_unpackhi_pd(x, y); // x1 y1 x3 y3
+    let z02 = _mm256_unpacklo_pd(z, zero); // z0 0 z2 0
+    let z13 = _mm256_unpackhi_pd(z, zero); // z1 0 z3 0
+    [
+        _mm256_permute2f128_pd::<0x20>(xy02, z02),
+        _mm256_permute2f128_pd::<0x20>(xy13, z13),
+        _mm256_permute2f128_pd::<0x31>(xy02, z02),
+        _mm256_permute2f128_pd::<0x31>(xy13, z13),
+    ]
 }
 
+/// `v[s] += a` (or `−=` with `sub`) on a 32-byte aligned (x, y, z, 0) slot, component by
+/// component like `Vector += Vector` (the padding stays 0 ± 0 = 0).
 #[inline(always)]
-unsafe fn lanes(x: __m256d, y: __m256d, z: __m256d) -> Lanes {
-    let lo = _mm256_unpacklo_pd(x, y); // x0 y0 x2 y2
-    let hi = _mm256_unpackhi_pd(x, y); // x1 y1 x3 y3
-    let z01 = _mm256_castpd256_pd128(z);
-    let z23 = _mm256_extractf128_pd::<1>(z);
-    Lanes {
-        xy: [
-            _mm256_castpd256_pd128(lo),
-            _mm256_castpd256_pd128(hi),
-            _mm256_extractf128_pd::<1>(lo),
-            _mm256_extractf128_pd::<1>(hi),
-        ],
-        z: [
-            z01,
-            _mm_unpackhi_pd(z01, z01),
-            z23,
-            _mm_unpackhi_pd(z23, z23),
-        ],
-    }
-}
-
-/// `v[s] += lane l` (or `−=` with `sub`), component by component like `Vector += Vector`.
-#[inline(always)]
-unsafe fn add_lane(v: *mut f64, s: usize, a: &Lanes, l: usize, sub: bool) {
-    let p = v.add(3 * s);
-    let (xy, z) = (_mm_loadu_pd(p), _mm_load_sd(p.add(2)));
-    let (xy, z) = if sub {
-        (_mm_sub_pd(xy, a.xy[l]), _mm_sub_sd(z, a.z[l]))
+unsafe fn add_lane(v: *mut f64, s: usize, a: __m256d, sub: bool) {
+    let p = v.add(4 * s);
+    let m = _mm256_load_pd(p);
+    let r = if sub {
+        _mm256_sub_pd(m, a)
     } else {
-        (_mm_add_pd(xy, a.xy[l]), _mm_add_sd(z, a.z[l]))
+        _mm256_add_pd(m, a)
     };
-    _mm_storeu_pd(p, xy);
-    _mm_store_sd(p.add(2), z);
+    _mm256_store_pd(p, r);
 }
 
 /// The strip kernel (see `forces::Kernel`), AVX2 build.
@@ -130,8 +121,19 @@ pub unsafe fn strip_avx2(
     let mut g = 0;
     while g < entries.len() {
         let n = (entries.len() - g).min(4);
-        let e: [u32; 4] = std::array::from_fn(|l| if l < n { entries[g + l] } else { pad });
-        let i: [usize; 4] = std::array::from_fn(|l| if l < n { pair_i[g + l] as usize } else { 0 });
+        // (the full groups, all but a strip's last, without a test per lane)
+        let (e, i): ([u32; 4], [u32; 4]) = if n == 4 {
+            (
+                entries[g..g + 4].try_into().unwrap(),
+                pair_i[g..g + 4].try_into().unwrap(),
+            )
+        } else {
+            (
+                std::array::from_fn(|l| if l < n { entries[g + l] } else { pad }),
+                std::array::from_fn(|l| if l < n { pair_i[g + l] } else { 0 }),
+            )
+        };
+        let i: [usize; 4] = i.map(|x| x as usize);
         let j: [usize; 4] = std::array::from_fn(|l| (e[l] & SLOT_MASK) as usize);
         let s: [usize; 4] = std::array::from_fn(|l| (e[l] >> SLOT_BITS) as usize);
 
@@ -241,11 +243,11 @@ pub unsafe fn strip_avx2(
         // `out.add(i, f, ti)` then, unless one-sided, `out.add(j, −f, tj)`, lane by lane
         // (x − y is bitwise x + (−y))
         for l in 0..n {
-            add_lane(force, i[l], &f, l, false);
-            add_lane(torque, i[l], &ti, l, false);
+            add_lane(force, i[l], f[l], false);
+            add_lane(torque, i[l], ti[l], false);
             if e[l] & ONE_SIDED == 0 {
-                add_lane(force, j[l], &f, l, true);
-                add_lane(torque, j[l], &tj, l, false);
+                add_lane(force, j[l], f[l], true);
+                add_lane(torque, j[l], tj[l], false);
             }
             if dl[l] > worst.0 {
                 worst = (dl[l], i[l]);

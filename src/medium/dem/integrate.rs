@@ -9,7 +9,7 @@
 //! `fix nve/sphere`. Gravity enters as an acceleration here, so the force arrays hold contact
 //! and external forces only (which is what wall reactions and the coupling read).
 
-use super::particles::Particles;
+use super::particles::{Acc, Particles};
 use crate::math::Vector;
 use rayon::prelude::*;
 
@@ -74,9 +74,9 @@ fn kick_drift_with<const OWED: bool>(
         (
             (
                 ((&'a mut [Vector], &'a mut [Vector]), &'a mut [Vector]),
-                &'a mut [Vector],
+                &'a mut [Acc],
             ),
-            &'a mut [Vector],
+            &'a mut [Acc],
         ),
     );
     let chunk = |(ch, ((((xc, vc), wc), fc), tc)): C5| {
@@ -85,24 +85,39 @@ fn kick_drift_with<const OWED: bool>(
         // finite, NaN otherwise); branch-free, so the loop vectorises; the rare bad chunk is
         // searched afterwards
         let mut acc = 0.0f64;
-        for k in 0..xc.len() {
-            let i = ch * CHUNK + k;
-            let a = fc[k] * inv_mass[i] + g;
-            let hb = h * inv_inertia[i];
+        // the chunk's slices of the per-particle arrays (no bounds check per particle)
+        let n = xc.len();
+        let lo = ch * CHUNK;
+        let (im, ii, xr) = (
+            &inv_mass[lo..lo + n],
+            &inv_inertia[lo..lo + n],
+            &x_ref[lo..lo + n],
+        );
+        let (vc, wc, fc, tc) = (&mut vc[..n], &mut wc[..n], &mut fc[..n], &mut tc[..n]);
+        for k in 0..n {
+            let a = fc[k].vec() * im[k] + g;
+            let hb = h * ii[k];
             if OWED {
                 vc[k] += h * a;
-                wc[k] += hb * tc[k];
+                wc[k] += hb * tc[k].vec();
             }
             vc[k] += h * a;
-            wc[k] += hb * tc[k];
+            wc[k] += hb * tc[k].vec();
             xc[k] += dt * vc[k];
-            fc[k] = Vector::ZERO;
-            tc[k] = Vector::ZERO;
+            fc[k] = Acc::ZERO;
+            tc[k] = Acc::ZERO;
             let v2 = vc[k].length_squared();
             let x = xc[k];
             acc += v2 + wc[k].length_squared() + 0.0 * (x.x + x.y + x.z);
-            vmax2 = vmax2.max(v2);
-            d2 = d2.max((xc[k] - x_ref[i]).length_squared());
+            // (`if >`, not f64::max: the same result here, where a NaN is caught by `acc`,
+            // without max's NaN handling in the loop)
+            if v2 > vmax2 {
+                vmax2 = v2;
+            }
+            let dx2 = (xc[k] - xr[k]).length_squared();
+            if dx2 > d2 {
+                d2 = dx2;
+            }
         }
         let bad = if acc.is_finite() {
             None
@@ -166,7 +181,7 @@ pub fn kick(p: &mut Particles, active: usize, dt: f64, g: Vector) {
 #[inline]
 pub fn half_kicked(p: &Particles, s: usize, dt: f64, g: Vector) -> (Vector, Vector) {
     let h = 0.5 * dt;
-    let a = p.force[s] * p.inv_mass[s] + g;
+    let a = p.force[s].vec() * p.inv_mass[s] + g;
     let hb = h * p.inv_inertia[s];
-    (p.vel[s] + h * a, p.omega[s] + hb * p.torque[s])
+    (p.vel[s] + h * a, p.omega[s] + hb * p.torque[s].vec())
 }

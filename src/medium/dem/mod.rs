@@ -42,6 +42,7 @@ use crate::error::{Error, Result};
 use crate::math::{Vector, STANDARD_GRAVITY};
 use forces::{ForceCtx, OverlapMax};
 use grid::{Grid, NeighbourList};
+use particles::Acc;
 
 /// Everything about a DEM world except the particles.
 #[derive(Clone, Debug, PartialEq)]
@@ -224,8 +225,8 @@ impl DemWorld {
         let sorted: Vec<u32> = perm.iter().map(|&s| keys[s as usize]).collect();
         self.install_lists(grid, &sorted);
         let na = self.nl.active;
-        self.p.force[na..].fill(Vector::ZERO);
-        self.p.torque[na..].fill(Vector::ZERO);
+        self.p.force[na..].fill(Acc::ZERO);
+        self.p.torque[na..].fill(Acc::ZERO);
         self.rebuilds += 1;
         Ok(())
     }
@@ -482,8 +483,8 @@ impl DemWorld {
                 p.pos[s],
                 p.vel[s],
                 p.omega[s],
-                p.force[s],
-                p.torque[s],
+                p.force[s].vec(),
+                p.torque[s].vec(),
                 self.x_ref[s],
             ] {
                 w.put_vec3(v(x));
@@ -606,8 +607,8 @@ impl DemWorld {
             self.p.pos[s] = a[0];
             self.p.vel[s] = a[1];
             self.p.omega[s] = a[2];
-            self.p.force[s] = a[3];
-            self.p.torque[s] = a[4];
+            self.p.force[s] = a[3].into();
+            self.p.torque[s] = a[4].into();
         }
         self.rest_time = rest_time;
         self.anchor = anchor;

@@ -14,8 +14,9 @@ pub struct Particles {
     pub pos: Vec<Vector>,
     pub vel: Vec<Vector>,
     pub omega: Vec<Vector>,
-    pub force: Vec<Vector>,
-    pub torque: Vec<Vector>,
+    /// Contact and external force and torque, padded to 32 bytes (see [`Acc`]).
+    pub force: Vec<Acc>,
+    pub torque: Vec<Acc>,
     pub radius: Vec<f64>,
     pub density: Vec<f64>,
     pub inv_mass: Vec<f64>,
@@ -26,6 +27,54 @@ pub struct Particles {
     /// Frozen by the active region (see `activity.rs`): at rest, not integrated, its forces
     /// not computed. Right after a neighbour rebuild the frozen slots are the last ones.
     pub frozen: Vec<bool>,
+}
+
+/// A force or torque sum: (x, y, z) padded to 32 bytes, so that the pair kernel adds a
+/// contribution with one aligned 256-bit load, add and store (for three components it took
+/// two loads, two adds and two stores). The padding stays zero.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[repr(C, align(32))]
+pub struct Acc {
+    pub x: f64,
+    pub y: f64,
+    pub z: f64,
+    pad: f64,
+}
+
+impl Acc {
+    pub const ZERO: Acc = Acc {
+        x: 0.0,
+        y: 0.0,
+        z: 0.0,
+        pad: 0.0,
+    };
+
+    #[inline(always)]
+    pub fn vec(self) -> Vector {
+        Vector::new(self.x, self.y, self.z)
+    }
+}
+
+impl From<Vector> for Acc {
+    #[inline(always)]
+    fn from(v: Vector) -> Acc {
+        Acc {
+            x: v.x,
+            y: v.y,
+            z: v.z,
+            pad: 0.0,
+        }
+    }
+}
+
+/// Component by component, like `Vector += Vector`.
+impl std::ops::AddAssign<Vector> for Acc {
+    #[inline(always)]
+    fn add_assign(&mut self, v: Vector) {
+        self.x += v.x;
+        self.y += v.y;
+        self.z += v.z;
+    }
 }
 
 /// One particle's state, in id order, as stored in bed files.
@@ -76,8 +125,8 @@ impl Particles {
             p.frozen.push(false);
         }
         let n = p.len();
-        p.force = vec![Vector::ZERO; n];
-        p.torque = vec![Vector::ZERO; n];
+        p.force = vec![Acc::ZERO; n];
+        p.torque = vec![Acc::ZERO; n];
         Ok(p)
     }
 
@@ -135,7 +184,7 @@ impl Particles {
 
     /// Approximate memory per particle of these arrays (bytes).
     pub fn bytes_per_particle() -> usize {
-        5 * std::mem::size_of::<Vector>() + 4 * 8 + 2 * 4 + 1
+        3 * std::mem::size_of::<Vector>() + 2 * std::mem::size_of::<Acc>() + 4 * 8 + 2 * 4 + 1
     }
 }
 
