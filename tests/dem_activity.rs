@@ -108,7 +108,13 @@ fn freezing_the_far_field_leaves_the_drag_on_a_rod_unchanged() {
     let bed = build_bed(&spec, 1, |_| {}).unwrap();
     let (all, _) = drag(&bed, None);
     let d = 0.006;
-    let (frozen, fraction) = drag(&bed, Some(ActivityParams::for_grain(d)));
+    // a 5 d wake, half the default: in this 0.2 m bed the default 10 d would leave little
+    // to freeze, and the tighter wake is the harder case for the drag
+    let tight = ActivityParams {
+        wake_distance_m: 5.0 * d,
+        ..ActivityParams::for_grain(d)
+    };
+    let (frozen, fraction) = drag(&bed, Some(tight));
     let rel = (frozen - all).abs() / all;
     eprintln!(
         "{} grains: drag {all:.4} N all moving, {frozen:.4} N with the active region \

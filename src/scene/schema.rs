@@ -304,7 +304,7 @@ fn default_element_size() -> f64 {
 }
 
 /// Thresholds of the DEM active region; each absent field takes its default
-/// (`ActivityParams::for_grain`: wake distance 5 grain diameters, moving when displaced by
+/// (`ActivityParams::for_grain`: wake distance 10 grain diameters, moving when displaced by
 /// 0.02 diameters, frozen after 20 ms at rest, updated every 100 steps).
 #[derive(Clone, Debug, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]

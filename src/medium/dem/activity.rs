@@ -44,14 +44,16 @@ pub struct ActivityParams {
 }
 
 impl ActivityParams {
-    /// Defaults for grains of mean diameter `d` (m): wake distance 5 d (the shear zone
-    /// around an intruder in a granular bed spans a few grain diameters), moving when
+    /// Defaults for grains of mean diameter `d` (m): wake distance 10 d (a frozen grain does
+    /// not yield, so the region must hold the bed that the robot's push deforms, not only the
+    /// few diameters of the shear zone: in the paper scene a 5 d wake raised η by ≈ 5 %, a
+    /// 10 d one by 1.9 %, against every grain moving; README "Active region"), moving when
     /// displaced by 2 % of d (120 µm for 6 mm grains: 50× the vibration amplitude of a
     /// settled bed), at rest after 20 ms without (a mean speed below 6 mm/s), updated every
     /// 100 steps.
     pub fn for_grain(d: f64) -> Self {
         ActivityParams {
-            wake_distance_m: 5.0 * d,
+            wake_distance_m: 10.0 * d,
             sleep_displacement_m: 0.02 * d,
             sleep_time_s: 0.02,
             update_every_steps: 100,
