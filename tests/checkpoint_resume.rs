@@ -88,7 +88,8 @@ kind = "dem"
 bed = "{}"
 burial_depth_m = {}
 threads = {threads}
-active_region = {{ sleep_time_s = 0.002, update_every_steps = 50 }}
+# a 5 d wake (not the 10 d default), so that part of this small bed is frozen at the checkpoint
+active_region = {{ wake_distance_m = 0.03, sleep_time_s = 0.002, update_every_steps = 50 }}
 [time]
 duration_s = {duration_s}
 dt_s = 1e-5
