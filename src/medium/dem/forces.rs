@@ -1,9 +1,9 @@
 //! The force loop: contacts (half Verlet lists, Newton's third law) and walls.
 //!
-//! Each pair is evaluated once, in the list of its lower slot `i`, four neighbours `j` per
-//! vector lane group; the force on `i` is summed in registers and the reaction is subtracted
-//! from `j` in memory at once (no pair buffer: on the settled bed the buffer's store and
-//! reload were ~40 % of the step). Writes to `j` are kept race-free and in a fixed order by
+//! Each pair is evaluated once, in the list of its lower slot `i`, four pairs per vector lane
+//! group (their `i` may differ: the lists are concatenated); lane by lane the force is added
+//! to `i` and the reaction subtracted from `j` in memory at once (no pair buffer: on the
+//! settled bed the buffer's store and reload were ~40 % of the step). Writes to `j` are kept race-free and in a fixed order by
 //! the strips of the neighbour list (grid.rs): a pair's `j` lies in the strip of `i` or the
 //! next one, so all even strips run in parallel, then all odd strips, then the few far pairs
 //! (wrapping a periodic long axis) serially. Strips depend only on the particles, so every
