@@ -119,3 +119,48 @@ pub fn wall_contact(
     let torque = (-lever * n).cross(ft);
     (fn_v + ft, torque)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `near_wall` repeats `for_each_wall_contact`'s tests so the force loop can skip a
+    /// particle cheaply; the two must agree exactly, or a wall contact would be dropped.
+    #[test]
+    fn near_wall_is_true_exactly_when_a_wall_contact_is_reported() {
+        let r = 0.003;
+        // positions on a grid that straddles every wall, on and off each contact boundary
+        let coords = |l: f64| {
+            [
+                -0.001,
+                0.0,
+                r - 1e-12,
+                r,
+                r + 1e-12,
+                0.05,
+                l - r,
+                l - r + 1e-12,
+                l,
+            ]
+        };
+        for periodic in [[false, false], [true, false], [false, true], [true, true]] {
+            let c = Container {
+                size: [0.1, 0.06, 0.2],
+                periodic,
+            };
+            let mut touching = 0;
+            for x in coords(0.1) {
+                for y in coords(0.06) {
+                    for z in coords(0.2) {
+                        let p = Vector::new(x, y, z);
+                        let mut calls = 0;
+                        c.for_each_wall_contact(p, r, |_, _, _| calls += 1);
+                        assert_eq!(c.near_wall(p, r), calls > 0, "{p} in {periodic:?}");
+                        touching += (calls > 0) as usize;
+                    }
+                }
+            }
+            assert!(touching > 0 && touching < 729, "{touching} of 729 touch");
+        }
+    }
+}
