@@ -135,6 +135,7 @@ impl BedSpec {
             gravity: STANDARD_GRAVITY,
             dt: self.dt,
             skin: 0.1,
+            close_gap: super::close_list::GAP_OF_SKIN,
             threads,
             watchdog: WatchdogParams::default(),
             damping: 0.0,

@@ -22,6 +22,10 @@ pub struct BenchReport {
     pub wall_per_sim_s: f64,
     pub neighbour_rebuilds: u64,
     pub mean_neighbours: f64,
+    /// Close-list filters in the timed steps (close_list.rs; rebuilds included).
+    pub close_filters: u64,
+    /// Mean close-list length (the pairs the force pass evaluates), counted as a full list.
+    pub mean_close_neighbours: f64,
 }
 
 impl std::fmt::Display for BenchReport {
@@ -30,7 +34,8 @@ impl std::fmt::Display for BenchReport {
             f,
             "DEM bench: {} particles, {} threads, {} steps in {:.3} s\n\
              particle-steps/s {:.4e}\nbytes/particle {:.0}\nwall s per simulated s {:.1}\n\
-             neighbour rebuilds {}, mean list length {:.1}",
+             neighbour rebuilds {}, mean list length {:.1}\n\
+             close-list filters {}, mean close-list length {:.1}",
             self.particles,
             self.threads,
             self.steps,
@@ -39,7 +44,9 @@ impl std::fmt::Display for BenchReport {
             self.bytes_per_particle,
             self.wall_per_sim_s,
             self.neighbour_rebuilds,
-            self.mean_neighbours
+            self.mean_neighbours,
+            self.close_filters,
+            self.mean_close_neighbours
         )
     }
 }
@@ -69,7 +76,7 @@ pub fn bench_dem(particles: usize, threads: usize, steps: usize) -> Result<Bench
     let bed = base.replicate(rx, ry)?;
     let mut w = bed.world(threads.max(1), Some(1e-5))?;
     w.run(50)?; // warm-up: caches, first rebuilds
-    let r0 = w.rebuild_count();
+    let (r0, f0) = (w.rebuild_count(), w.close_filter_count());
     let t0 = Instant::now();
     w.run(steps)?;
     let wall = t0.elapsed().as_secs_f64();
@@ -84,5 +91,7 @@ pub fn bench_dem(particles: usize, threads: usize, steps: usize) -> Result<Bench
         wall_per_sim_s: wall / (steps as f64 * w.dt()),
         neighbour_rebuilds: w.rebuild_count() - r0,
         mean_neighbours: w.mean_neighbours(),
+        close_filters: w.close_filter_count() - f0,
+        mean_close_neighbours: w.mean_close_neighbours(),
     })
 }

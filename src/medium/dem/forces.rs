@@ -529,7 +529,7 @@ mod tests {
         let w = crate::medium::dem::DemWorld::new(bed.spec().dem_config(1), &states).unwrap();
         let cfg = w.config();
         let ctx = crate::medium::dem::ctx_of(cfg, 0.003);
-        let nl = w.neighbour_list();
+        let nl = w.force_list();
         assert!(nl.strip_count() > 4, "{} strips", nl.strip_count());
         assert!(!nl.far_e.is_empty(), "periodic bed has wrapping pairs");
         let mut a = w.particles().clone();
@@ -558,7 +558,7 @@ mod tests {
         let mut p = w.particles().clone();
         let cfg = w.config();
         let ctx = crate::medium::dem::ctx_of(cfg, 0.003);
-        compute(&mut p, w.neighbour_list(), &ctx, None, false);
+        compute(&mut p, w.force_list(), &ctx, None, false);
         let total: Vector = p.force.iter().map(|f| f.vec()).sum();
         let floor = wall_reactions(&p, &ctx)[0];
         let scale: f64 = p.force.iter().map(|f| f.vec().length()).sum();

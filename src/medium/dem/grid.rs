@@ -190,7 +190,8 @@ pub struct NeighbourList {
     /// particles do not move).
     pub start: Vec<u32>,
     pub entries: Vec<u32>,
-    /// `pair_i[k]`: the first partner of `entries[k]`.
+    /// `pair_i[k]`: the first partner of `entries[k]`, which the force pass reads; filled in
+    /// the close list (close_list.rs), empty in the Verlet list itself.
     pub pair_i: Vec<u32>,
     /// Strip `s` holds slots `strips[s]..strips[s + 1]`.
     pub strips: Vec<u32>,
@@ -309,18 +310,11 @@ impl NeighbourList {
                 far_e.push(e);
             }
         }
-        let mut pair_i = Vec::with_capacity(total);
-        for i in 0..n {
-            pair_i.extend(std::iter::repeat_n(
-                i as u32,
-                (start[i + 1] - start[i]) as usize,
-            ));
-        }
         NeighbourList {
             active: n,
             start,
             entries,
-            pair_i,
+            pair_i: Vec::new(),
             strips,
             far_i,
             far_e,

@@ -16,6 +16,7 @@ pub mod activity;
 pub mod bed;
 pub mod bedfile;
 pub mod bench;
+pub mod close_list;
 pub mod contact;
 pub mod container;
 pub mod forces;
@@ -40,6 +41,7 @@ pub use watchdog::{DtInfo, WatchdogParams};
 
 use crate::error::{Error, Result};
 use crate::math::{Vector, STANDARD_GRAVITY};
+use close_list::CloseBudget;
 use forces::{ForceCtx, OverlapMax};
 use grid::{Grid, NeighbourList};
 use particles::Acc;
@@ -55,6 +57,10 @@ pub struct DemConfig {
     pub dt: Option<f64>,
     /// Verlet skin as a fraction of the largest diameter (LAMMPS bench: 0.1).
     pub skin: f64,
+    /// Gap of the close list (the pairs the force pass evaluates) as a fraction of the skin,
+    /// in (0, 1]; 1 evaluates every Verlet pair. The forces are bitwise the same for any
+    /// value (close_list.rs); it trades filter passes against force-pass work.
+    pub close_gap: f64,
     /// Worker threads (≥ 1).
     pub threads: usize,
     pub watchdog: WatchdogParams,
@@ -72,6 +78,7 @@ impl DemConfig {
             gravity: STANDARD_GRAVITY,
             dt: None,
             skin: 0.1,
+            close_gap: close_list::GAP_OF_SKIN,
             threads: 1,
             watchdog: WatchdogParams::default(),
             damping: 0.0,
@@ -84,7 +91,14 @@ impl DemConfig {
 pub struct DemWorld {
     cfg: DemConfig,
     p: Particles,
+    /// Verlet lists: every pair within the skin, rebuilt when a particle moved skin/2.
     nl: NeighbourList,
+    /// The pairs of `nl` within the close gap: the ones the force pass evaluates
+    /// ([`close_list`]), filtered again when `close_budget` runs out.
+    cl: NeighbourList,
+    close_gap: f64,
+    close_budget: CloseBudget,
+    close_filters: u64,
     grid: Grid,
     cell_start: Vec<u32>,
     x_ref: Vec<Vector>,
@@ -140,6 +154,12 @@ impl DemWorld {
                 cfg.skin, cfg.threads
             )));
         }
+        if !(cfg.close_gap > 0.0 && cfg.close_gap <= 1.0) {
+            return Err(Error::input(format!(
+                "DEM close_gap {} must be in (0, 1] (a fraction of the skin)",
+                cfg.close_gap
+            )));
+        }
         let p = Particles::from_states(states)?;
         let m_min = (0..p.len())
             .map(|i| p.mass(i))
@@ -167,12 +187,18 @@ impl DemWorld {
         } else {
             None
         };
+        let skin = cfg.skin * dmax;
+        let close_gap = cfg.close_gap * skin;
         let mut w = DemWorld {
-            skin: cfg.skin * dmax,
+            skin,
             ke_floor: n * m_mean * cfg.gravity.abs().max(STANDARD_GRAVITY) * d_mean,
             cfg,
             p,
             nl: NeighbourList::default(),
+            cl: NeighbourList::default(),
+            close_gap,
+            close_budget: CloseBudget::default(),
+            close_filters: 0,
             grid: Grid {
                 n: [1; 3],
                 cell: [1.0; 3],
@@ -228,7 +254,23 @@ impl DemWorld {
         self.p.force[na..].fill(Acc::ZERO);
         self.p.torque[na..].fill(Acc::ZERO);
         self.rebuilds += 1;
+        self.filter_close_pairs();
         Ok(())
+    }
+
+    /// The close list from the Verlet list at the current positions.
+    fn filter_close_pairs(&mut self) {
+        let shifts = self.cfg.container.shifts();
+        self.cl = close_list::close_pairs(
+            &self.nl,
+            &self.p.pos,
+            &self.p.radius,
+            &shifts,
+            self.close_gap,
+            self.pool.as_deref(),
+        );
+        self.close_budget = CloseBudget::new(self.close_gap);
+        self.close_filters += 1;
     }
 
     /// The grid sort key of every slot.
@@ -259,7 +301,8 @@ impl DemWorld {
     }
 
     /// First half of a step: half kick with the current forces, drift, neighbour rebuild when
-    /// some particle moved more than skin/2 since the last one.
+    /// some particle moved more than skin/2 since the last one (else a close-list filter when
+    /// its budget ran out).
     pub fn begin_step(&mut self) -> Result<()> {
         let g = self.g();
         let owed = std::mem::take(&mut self.kick_owed);
@@ -282,6 +325,8 @@ impl DemWorld {
         watchdog::check_step_motion(&self.p, drift.vmax2, self.r_min, frac, step, time, dt, info)?;
         if drift.d2 > 0.25 * self.skin * self.skin {
             self.rebuild()?;
+        } else if !self.close_budget.spend(self.dt, drift.vmax2.sqrt()) {
+            self.filter_close_pairs();
         }
         Ok(())
     }
@@ -290,7 +335,7 @@ impl DemWorld {
     pub fn compute_forces(&mut self) -> Result<()> {
         let ctx = ctx_of(&self.cfg, self.r_min);
         let cleared = std::mem::take(&mut self.forces_cleared);
-        let worst = forces::compute(&mut self.p, &self.nl, &ctx, self.pool.as_deref(), cleared);
+        let worst = forces::compute(&mut self.p, &self.cl, &ctx, self.pool.as_deref(), cleared);
         self.last_overlap = worst;
         if worst.ratio.is_nan() || worst.ratio > self.cfg.watchdog.max_overlap {
             return Err(watchdog::overlap(
@@ -610,6 +655,9 @@ impl DemWorld {
             self.p.force[s] = a[3].into();
             self.p.torque[s] = a[4].into();
         }
+        // (the close list needs only to hold every pair close at the restored positions:
+        // which superset it is changes no force bit, see close_list.rs)
+        self.filter_close_pairs();
         self.rest_time = rest_time;
         self.anchor = anchor;
         self.forces_cleared = false;
@@ -784,15 +832,27 @@ impl DemWorld {
     pub fn bytes_per_particle(&self) -> f64 {
         let n = self.p.len() as f64;
         (Particles::bytes_per_particle() + std::mem::size_of::<Vector>()) as f64
-            + (self.nl.bytes() + 4 * self.cell_start.len()) as f64 / n
+            + (self.nl.bytes() + self.cl.bytes() + 4 * self.cell_start.len()) as f64 / n
     }
-    /// The current Verlet lists (slot indices).
-    pub fn neighbour_list(&self) -> &NeighbourList {
+    /// The current Verlet lists (slot indices; every pair within the skin).
+    pub fn verlet_list(&self) -> &NeighbourList {
         &self.nl
+    }
+    /// The current close list: the pairs the force pass evaluates ([`close_list`]).
+    pub fn force_list(&self) -> &NeighbourList {
+        &self.cl
     }
     /// Mean Verlet-list length per particle (neighbours of a particle, as in a full list).
     pub fn mean_neighbours(&self) -> f64 {
         2.0 * self.nl.pairs() as f64 / self.p.len() as f64
+    }
+    /// Mean close-list length per particle, counted like [`mean_neighbours`](Self::mean_neighbours).
+    pub fn mean_close_neighbours(&self) -> f64 {
+        2.0 * self.cl.pairs() as f64 / self.p.len() as f64
+    }
+    /// Close-list filters so far (each neighbour rebuild does one).
+    pub fn close_filter_count(&self) -> u64 {
+        self.close_filters
     }
 }
 
