@@ -33,6 +33,9 @@ pub struct BenchDemArgs {
     /// Timed steps (default: about 5e7 particle-steps, at least 200).
     #[arg(long)]
     pub steps: Option<usize>,
+    /// Timed segments of `--steps` each; the report gives their median (default 1).
+    #[arg(long, default_value_t = 1)]
+    pub repeats: usize,
     /// Print the report as JSON.
     #[arg(long)]
     pub json: bool,
@@ -76,11 +79,13 @@ pub fn run_bed(args: &BedArgs) -> Result<()> {
 }
 
 pub fn run_bench(args: &BenchDemArgs) -> Result<()> {
-    if args.particles == 0 || args.threads == 0 {
-        return Err(Error::input("--particles and --threads must be ≥ 1"));
+    if args.particles == 0 || args.threads == 0 || args.repeats == 0 {
+        return Err(Error::input(
+            "--particles, --threads and --repeats must be ≥ 1",
+        ));
     }
     let steps = args.steps.unwrap_or((50_000_000 / args.particles).max(200));
-    let r = bench_dem(args.particles, args.threads, steps)?;
+    let r = bench_dem(args.particles, args.threads, steps, args.repeats)?;
     if args.json {
         println!("{}", serde_json::to_string_pretty(&r).unwrap_or_default());
     } else {

@@ -139,3 +139,47 @@ fn default_scene_writes_every_summary_key() {
     assert_eq!(v["medium"], "dem");
     assert!(v["particles"].as_u64().unwrap() > 5000);
 }
+
+/// `bench dem --repeats K` times K segments and reports their median: K rates, the headline
+/// between the slowest and the fastest, the list counters of the settled bed (no rebuild in
+/// 3 × 20 steps; the close list shorter than the Verlet list); `--repeats 0` is refused.
+#[test]
+fn bench_dem_reports_the_median_of_its_segments() {
+    let o = sandswim(&[
+        "bench",
+        "dem",
+        "--particles",
+        "10000",
+        "--steps",
+        "20",
+        "--repeats",
+        "3",
+        "--json",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let r: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let rates: Vec<f64> = r["segment_rates"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect();
+    assert_eq!(rates.len(), 3);
+    let median = r["particle_steps_per_s"].as_f64().unwrap();
+    let lo = rates.iter().cloned().fold(f64::INFINITY, f64::min);
+    let hi = rates.iter().cloned().fold(0.0, f64::max);
+    assert!(lo <= median && median <= hi, "{median} outside {rates:?}");
+    assert!(
+        rates.contains(&median),
+        "an odd count's median is one of the rates"
+    );
+    assert_eq!(r["neighbour_rebuilds"].as_u64(), Some(0));
+    let (all, close) = (
+        r["mean_neighbours"].as_f64().unwrap(),
+        r["mean_close_neighbours"].as_f64().unwrap(),
+    );
+    assert!(close > 0.5 * all && close < 0.9 * all, "{close} of {all}");
+    let o = sandswim(&["bench", "dem", "--repeats", "0"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("--repeats"), "{}", stderr(&o));
+}

@@ -14,9 +14,15 @@ const BED_GZ: &[u8] = include_bytes!("../../../tests/fixtures/bed_plastic6mm.dat
 pub struct BenchReport {
     pub particles: usize,
     pub threads: usize,
+    /// Timed steps per segment.
     pub steps: usize,
+    /// Wall time of all segments.
     pub wall_s: f64,
+    /// Median over the segments (the machine is shared: one segment can be slowed by a
+    /// neighbour, the median of several is the stable figure).
     pub particle_steps_per_s: f64,
+    /// Each timed segment's rate, in order.
+    pub segment_rates: Vec<f64>,
     pub bytes_per_particle: f64,
     /// Wall-clock seconds per simulated second.
     pub wall_per_sim_s: f64,
@@ -32,15 +38,26 @@ impl std::fmt::Display for BenchReport {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         write!(
             f,
-            "DEM bench: {} particles, {} threads, {} steps in {:.3} s\n\
-             particle-steps/s {:.4e}\nbytes/particle {:.0}\nwall s per simulated s {:.1}\n\
+            "DEM bench: {} particles, {} threads, {} × {} steps in {:.3} s\n\
+             particle-steps/s {:.4e}{}\nbytes/particle {:.0}\nwall s per simulated s {:.1}\n\
              neighbour rebuilds {}, mean list length {:.1}\n\
              close-list filters {}, mean close-list length {:.1}",
             self.particles,
             self.threads,
+            self.segment_rates.len(),
             self.steps,
             self.wall_s,
             self.particle_steps_per_s,
+            if self.segment_rates.len() > 1 {
+                let r: Vec<String> = self
+                    .segment_rates
+                    .iter()
+                    .map(|x| format!("{x:.3e}"))
+                    .collect();
+                format!(" (median of {})", r.join(", "))
+            } else {
+                String::new()
+            },
             self.bytes_per_particle,
             self.wall_per_sim_s,
             self.neighbour_rebuilds,
@@ -70,28 +87,54 @@ pub fn factors(n: usize, base: usize) -> (usize, usize) {
     (f / ry, ry)
 }
 
-pub fn bench_dem(particles: usize, threads: usize, steps: usize) -> Result<BenchReport> {
+/// `repeats` timed segments of `steps` steps each on the settled bed, after 50 warm-up steps.
+pub fn bench_dem(
+    particles: usize,
+    threads: usize,
+    steps: usize,
+    repeats: usize,
+) -> Result<BenchReport> {
     let base = reference_bed()?;
     let (rx, ry) = factors(particles, base.states.len());
     let bed = base.replicate(rx, ry)?;
     let mut w = bed.world(threads.max(1), Some(1e-5))?;
     w.run(50)?; // warm-up: caches, first rebuilds
     let (r0, f0) = (w.rebuild_count(), w.close_filter_count());
-    let t0 = Instant::now();
-    w.run(steps)?;
-    let wall = t0.elapsed().as_secs_f64();
     let n = w.len();
+    let mut rates = Vec::with_capacity(repeats.max(1));
+    let mut wall = 0.0;
+    for _ in 0..repeats.max(1) {
+        let t0 = Instant::now();
+        w.run(steps)?;
+        let t = t0.elapsed().as_secs_f64();
+        wall += t;
+        rates.push((n * steps) as f64 / t);
+    }
+    let median = median(&rates);
     Ok(BenchReport {
         particles: n,
         threads,
         steps,
         wall_s: wall,
-        particle_steps_per_s: (n * steps) as f64 / wall,
+        particle_steps_per_s: median,
+        segment_rates: rates,
         bytes_per_particle: w.bytes_per_particle(),
-        wall_per_sim_s: wall / (steps as f64 * w.dt()),
+        wall_per_sim_s: n as f64 / (median * w.dt()),
         neighbour_rebuilds: w.rebuild_count() - r0,
         mean_neighbours: w.mean_neighbours(),
         close_filters: w.close_filter_count() - f0,
         mean_close_neighbours: w.mean_close_neighbours(),
     })
+}
+
+/// Median (mean of the middle two for an even count).
+fn median(x: &[f64]) -> f64 {
+    let mut v = x.to_vec();
+    v.sort_by(f64::total_cmp);
+    let m = v.len() / 2;
+    if v.len() % 2 == 1 {
+        v[m]
+    } else {
+        0.5 * (v[m - 1] + v[m])
+    }
 }
