@@ -1,11 +1,13 @@
 //! Discrete element model of a granular bed: Hertz–Coulomb spheres (the seed paper's law,
 //! [`contact`]) in a box with a floor and walls or periodic sides ([`container`]), half Verlet
-//! lists on a uniform grid ([`grid`]), velocity Verlet ([`integrate`]), a stability watchdog
+//! lists on a uniform grid ([`grid`]) and the close pairs the force pass evaluates
+//! ([`close_list`]), velocity Verlet ([`integrate`]), a stability watchdog
 //! ([`watchdog`]), bed building and files ([`bed`], [`lammps`]), VTK output ([`vtk`]) and a
 //! throughput benchmark ([`bench`]).
 //!
 //! One step of [`DemWorld`]: [`DemWorld::begin_step`] (the previous step's owed second half
-//! kick, this step's half kick and drift in one pass, neighbour rebuild if needed),
+//! kick, this step's half kick and drift in one pass, neighbour rebuild or close-list filter
+//! if needed),
 //! [`DemWorld::compute_forces`] (contacts and walls), then any number of
 //! [`DemWorld::add_force`] (the robot coupling adds its reactions here), then
 //! [`DemWorld::finish_step`] (the second half kick becomes owed; watchdog).
