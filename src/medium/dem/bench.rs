@@ -101,9 +101,10 @@ pub fn bench_dem(
     w.run(50)?; // warm-up: caches, first rebuilds
     let (r0, f0) = (w.rebuild_count(), w.close_filter_count());
     let n = w.len();
-    let mut rates = Vec::with_capacity(repeats.max(1));
+    let repeats = repeats.max(1);
+    let mut rates = Vec::with_capacity(repeats);
     let mut wall = 0.0;
-    for _ in 0..repeats.max(1) {
+    for _ in 0..repeats {
         let t0 = Instant::now();
         w.run(steps)?;
         let t = t0.elapsed().as_secs_f64();

@@ -3,12 +3,12 @@
 //! Each pair is evaluated once, in the list of its lower slot `i`, four pairs per vector lane
 //! group (their `i` may differ: the lists are concatenated); lane by lane the force is added
 //! to `i` and the reaction subtracted from `j` in memory at once (no pair buffer: on the
-//! settled bed the buffer's store and reload were ~40 % of the step). Writes to `j` are kept race-free and in a fixed order by
-//! the strips of the neighbour list (grid.rs): a pair's `j` lies in the strip of `i` or the
-//! next one, so all even strips run in parallel, then all odd strips, then the few far pairs
-//! (wrapping a periodic long axis) serially. Strips depend only on the particles, so every
-//! particle receives its contributions in the same order for any thread count and the result
-//! is bitwise the same.
+//! settled bed the buffer's store and reload were ~40 % of the step). Writes to `j` are kept
+//! race-free and in a fixed order by the strips of the neighbour list (grid.rs): a pair's `j`
+//! lies in the strip of `i` or the next one, so all even strips run in parallel, then all odd
+//! strips, then the few far pairs (wrapping a periodic long axis) serially. Strips depend only
+//! on the particles, so every particle receives its contributions in the same order for any
+//! thread count and the result is bitwise the same.
 
 use super::contact::PairParams;
 use super::container::{wall_contact, Container};
