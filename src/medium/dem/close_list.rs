@@ -17,6 +17,17 @@
 //! term is ±0). Adding ±0 to a sum changes no bit (a sum starts at +0.0 and never becomes −0.0
 //! by adding anything but −0.0 to −0.0), and the filter keeps the list's order, so every
 //! particle receives the same nonzero terms in the same order.
+//!
+//! **Fast particles.** In a swim a few grains next to the robot move ≈ 100× faster than the
+//! rest, and a budget spent at *their* speed would filter every few steps (every ≈ 3.5 in the
+//! paper scene). So a filter marks the particles faster than [`fast_speed`] (the speed that
+//! would spend the budget in [`TARGET_FILTER_STEPS`] steps) and keeps **every** Verlet pair
+//! of a marked particle, whatever its gap; the budget is then spent at the largest speed of
+//! the *unmarked* particles (the drift pass returns it). A pair left out has two unmarked
+//! partners, each of which has moved less than Σ dt·v_max,unmarked < g/2 since the filter, so
+//! the argument above holds unchanged; a marked particle's pairs are all evaluated, and stay
+//! valid as long as the Verlet list does. A grain that speeds up after the filter is unmarked
+//! and raises the unmarked maximum, so it only brings the next filter forward.
 
 use super::grid::{NeighbourList, SLOT_BITS, SLOT_MASK};
 use crate::math::Vector;
@@ -28,24 +39,49 @@ use rayon::prelude::*;
 /// ≈ 0.3 m/s) to 79 % of the Verlet list, filtered every ≈ 3.5 steps (BENCHMARKS.md).
 pub const GAP_OF_SKIN: f64 = 0.2;
 
-/// The pairs of `nl` whose surface gap is below `gap` at positions `pos` (same order; the
-/// result also fills `pair_i`, the first partner of each entry, which the force pass reads).
-/// `shifts` are the container's periodic image shifts (`Container::shifts`).
+/// The number of steps the budget should last when spent at the speed of the unmarked
+/// particles: particles faster than that are marked fast (see the module doc). A filter costs
+/// about a third of a step in the paper scene, so filtering every 16 steps costs ≈ 2 %; the
+/// fast particles' extra pairs (those with a gap between g and the skin) are a few per fast
+/// particle, and fast particles are a few per cent of the active ones there.
+pub const TARGET_FILTER_STEPS: f64 = 16.0;
+
+/// Speed above which a particle is marked fast at a filter with gap `gap` and step `dt`:
+/// the speed that spends the budget ([`CloseBudget::new`]) in [`TARGET_FILTER_STEPS`] steps.
+/// (In a settled bed at dt 1e-5 s this is 0.37 m/s for 6 mm grains: none is marked.)
+pub fn fast_speed(gap: f64, dt: f64) -> f64 {
+    CloseBudget::new(gap).left / (TARGET_FILTER_STEPS * dt)
+}
+
+/// Marks the active particles (slots `0..vel.len()`) faster than `v_fast`.
+pub fn fast_marks(vel: &[Vector], v_fast: f64) -> Vec<bool> {
+    let v2 = v_fast * v_fast;
+    vel.iter().map(|v| v.length_squared() > v2).collect()
+}
+
+/// The pairs of `nl` whose surface gap is below `gap` at positions `pos`, or that have a
+/// partner marked in `fast` (one flag per active slot; frozen partners are never fast), in
+/// the same order; the result also fills `pair_i`, the first partner of each entry, which the
+/// force pass reads. `shifts` are the container's periodic image shifts (`Container::shifts`).
+#[allow(clippy::too_many_arguments)]
 pub fn close_pairs(
     nl: &NeighbourList,
     pos: &[Vector],
     radius: &[f64],
+    fast: &[bool],
     shifts: &[Vector; 9],
     gap: f64,
     pool: Option<&rayon::ThreadPool>,
 ) -> NeighbourList {
     let n = nl.active;
+    assert_eq!(fast.len(), n, "one fast mark per active particle");
     const CHUNK: usize = 4096;
     let close = |i: usize, e: u32| -> bool {
         let j = (e & SLOT_MASK) as usize;
         let d = pos[i] - shifts[(e >> SLOT_BITS) as usize] - pos[j];
         let cut = radius[i] + radius[j] + gap;
-        d.length_squared() < cut * cut
+        let marked = fast[i] || fast.get(j).copied().unwrap_or(false);
+        (d.length_squared() < cut * cut) | marked
     };
     // per chunk of slots: the counts, the entries and their first partners
     type Chunk = (Vec<u32>, Vec<u32>, Vec<u32>);
@@ -144,19 +180,27 @@ mod tests {
         let p = w.particles();
         let shifts = w.config().container.shifts();
         let gap = 1e-4;
-        let cl = close_pairs(nl, &p.pos, &p.radius, &shifts, gap, None);
+        // every 97th particle marked fast: all of its pairs are kept, whatever their gap
+        let fast: Vec<bool> = (0..nl.active).map(|s| s % 97 == 5).collect();
+        let cl = close_pairs(nl, &p.pos, &p.radius, &fast, &shifts, gap, None);
         let gap_of = |i: usize, e: u32| {
             let j = (e & SLOT_MASK) as usize;
             let d = p.pos[i] - shifts[(e >> SLOT_BITS) as usize] - p.pos[j];
             d.length() - p.radius[i] - p.radius[j]
         };
+        let keep = |i: usize, e: u32| {
+            let j = (e & SLOT_MASK) as usize;
+            gap_of(i, e) < gap || fast[i] || fast[j]
+        };
+        let mut kept_for_marks = 0;
         let mut kept = 0;
         for i in 0..nl.active {
             let want: Vec<u32> = nl.entries[nl.start[i] as usize..nl.start[i + 1] as usize]
                 .iter()
                 .copied()
-                .filter(|&e| gap_of(i, e) < gap)
+                .filter(|&e| keep(i, e))
                 .collect();
+            kept_for_marks += want.iter().filter(|&&e| gap_of(i, e) >= gap).count();
             let (a, b) = (cl.start[i] as usize, cl.start[i + 1] as usize);
             assert_eq!(&cl.entries[a..b], &want[..], "slot {i}");
             assert!(cl.pair_i[a..b].iter().all(|&x| x as usize == i));
@@ -169,7 +213,7 @@ mod tests {
             .iter()
             .copied()
             .zip(nl.far_e.iter().copied())
-            .filter(|&(i, e)| gap_of(i as usize, e) < gap)
+            .filter(|&(i, e)| keep(i as usize, e))
             .collect();
         let got: Vec<(u32, u32)> = cl
             .far_i
@@ -179,6 +223,10 @@ mod tests {
             .collect();
         assert_eq!(got, far);
         assert!(!far.is_empty(), "the periodic bed has close wrapping pairs");
+        assert!(
+            kept_for_marks > 50,
+            "the marks keep far pairs: {kept_for_marks}"
+        );
         // a real filter: the settled bed's skin (0.6 mm) lists many pairs that do not touch
         assert!(
             kept < nl.entries.len() * 9 / 10,
@@ -189,6 +237,22 @@ mod tests {
             cl.entries.iter().all(|e| e & ONE_SIDED == 0),
             "no frozen particles here"
         );
+    }
+
+    /// The fast speed spends the budget in the target number of steps, and marks exactly the
+    /// particles above it.
+    #[test]
+    fn fast_speed_spends_the_budget_in_the_target_steps() {
+        let (gap, dt) = (1.2e-4, 4e-5);
+        let v = fast_speed(gap, dt);
+        let mut b = CloseBudget::new(gap);
+        // 16 steps at 0.99 v spend 99 % of it, a 17th overspends
+        for _ in 0..TARGET_FILTER_STEPS as usize {
+            assert!(b.spend(dt, 0.99 * v));
+        }
+        assert!(!b.spend(dt, 0.99 * v));
+        let vel = [Vector::new(0.0, 0.0, 0.0), Vector::new(0.0, 1.01 * v, 0.0)];
+        assert_eq!(fast_marks(&vel, v), vec![false, true]);
     }
 
     #[test]

@@ -22,6 +22,8 @@ pub struct Drift {
     pub d2: f64,
     /// Largest squared drift speed.
     pub vmax2: f64,
+    /// Largest squared drift speed of the particles not marked fast (close_list.rs).
+    pub vmax2_unmarked: f64,
     /// First slot whose velocity or position is not finite, if any.
     pub bad: Option<usize>,
 }
@@ -31,21 +33,24 @@ pub struct Drift {
 /// same forces, so they run in one pass over the arrays, with exactly the arithmetic of two
 /// separate passes). Clears force and torque once read (the next force pass adds into zeros:
 /// one pass over those arrays less). Displacements are measured from `x_ref` (the positions
-/// at the last neighbour-list build).
+/// at the last neighbour-list build); `fast` marks the particles whose speed the close list's
+/// budget ignores (one flag per active slot).
 #[allow(clippy::too_many_arguments)]
 pub fn kick_drift(
     p: &mut Particles,
     active: usize,
     x_ref: &[Vector],
+    fast: &[bool],
     dt: f64,
     g: Vector,
     owed: bool,
     pool: Option<&rayon::ThreadPool>,
 ) -> Drift {
+    assert_eq!(fast.len(), active, "one fast mark per active particle");
     if owed {
-        kick_drift_with::<true>(p, active, x_ref, dt, g, pool)
+        kick_drift_with::<true>(p, active, x_ref, fast, dt, g, pool)
     } else {
-        kick_drift_with::<false>(p, active, x_ref, dt, g, pool)
+        kick_drift_with::<false>(p, active, x_ref, fast, dt, g, pool)
     }
 }
 
@@ -53,6 +58,7 @@ fn kick_drift_with<const OWED: bool>(
     p: &mut Particles,
     active: usize,
     x_ref: &[Vector],
+    fast: &[bool],
     dt: f64,
     g: Vector,
     pool: Option<&rayon::ThreadPool>,
@@ -80,7 +86,7 @@ fn kick_drift_with<const OWED: bool>(
         ),
     );
     let chunk = |(ch, ((((xc, vc), wc), fc), tc)): C5| {
-        let (mut d2, mut vmax2) = (0.0f64, 0.0f64);
+        let (mut d2, mut vmax2, mut vmax2_unmarked) = (0.0f64, 0.0f64, 0.0f64);
         // NaN/inf anywhere in v, ω or x makes this sum non-finite (x enters times 0: 0 when
         // finite, NaN otherwise); branch-free, so the loop vectorises; the rare bad chunk is
         // searched afterwards
@@ -88,10 +94,11 @@ fn kick_drift_with<const OWED: bool>(
         // the chunk's slices of the per-particle arrays (no bounds check per particle)
         let n = xc.len();
         let lo = ch * CHUNK;
-        let (im, ii, xr) = (
+        let (im, ii, xr, fk) = (
             &inv_mass[lo..lo + n],
             &inv_inertia[lo..lo + n],
             &x_ref[lo..lo + n],
+            &fast[lo..lo + n],
         );
         let (vc, wc, fc, tc) = (&mut vc[..n], &mut wc[..n], &mut fc[..n], &mut tc[..n]);
         for k in 0..n {
@@ -114,6 +121,10 @@ fn kick_drift_with<const OWED: bool>(
             if v2 > vmax2 {
                 vmax2 = v2;
             }
+            let v2u = if fk[k] { 0.0 } else { v2 };
+            if v2u > vmax2_unmarked {
+                vmax2_unmarked = v2u;
+            }
             let dx2 = (xc[k] - xr[k]).length_squared();
             if dx2 > d2 {
                 d2 = dx2;
@@ -127,11 +138,17 @@ fn kick_drift_with<const OWED: bool>(
                 .find(|&k| !(vc[k].is_finite() && wc[k].is_finite() && xc[k].is_finite()))
                 .map(|k| ch * CHUNK + k)
         };
-        Drift { d2, vmax2, bad }
+        Drift {
+            d2,
+            vmax2,
+            vmax2_unmarked,
+            bad,
+        }
     };
     let join = |a: Drift, b: Drift| Drift {
         d2: a.d2.max(b.d2),
         vmax2: a.vmax2.max(b.vmax2),
+        vmax2_unmarked: a.vmax2_unmarked.max(b.vmax2_unmarked),
         bad: match (a.bad, b.bad) {
             (Some(x), Some(y)) => Some(x.min(y)),
             (x, y) => x.or(y),
@@ -140,6 +157,7 @@ fn kick_drift_with<const OWED: bool>(
     let none = Drift {
         d2: 0.0,
         vmax2: 0.0,
+        vmax2_unmarked: 0.0,
         bad: None,
     };
     let (pos, vel, omega) = (&mut pos[..active], &mut vel[..active], &mut omega[..active]);

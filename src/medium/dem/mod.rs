@@ -100,6 +100,8 @@ pub struct DemWorld {
     cl: NeighbourList,
     close_gap: f64,
     close_budget: CloseBudget,
+    /// Active slots marked fast at the last close-list filter (their pairs are all kept).
+    fast: Vec<bool>,
     close_filters: u64,
     grid: Grid,
     cell_start: Vec<u32>,
@@ -200,6 +202,7 @@ impl DemWorld {
             cl: NeighbourList::default(),
             close_gap,
             close_budget: CloseBudget::default(),
+            fast: Vec::new(),
             close_filters: 0,
             grid: Grid {
                 n: [1; 3],
@@ -263,10 +266,13 @@ impl DemWorld {
     /// The close list from the Verlet list at the current positions.
     fn filter_close_pairs(&mut self) {
         let shifts = self.cfg.container.shifts();
+        let v_fast = close_list::fast_speed(self.close_gap, self.dt);
+        self.fast = close_list::fast_marks(&self.p.vel[..self.nl.active], v_fast);
         self.cl = close_list::close_pairs(
             &self.nl,
             &self.p.pos,
             &self.p.radius,
+            &self.fast,
             &shifts,
             self.close_gap,
             self.pool.as_deref(),
@@ -312,6 +318,7 @@ impl DemWorld {
             &mut self.p,
             self.nl.active,
             &self.x_ref,
+            &self.fast,
             self.dt,
             g,
             owed,
@@ -327,7 +334,10 @@ impl DemWorld {
         watchdog::check_step_motion(&self.p, drift.vmax2, self.r_min, frac, step, time, dt, info)?;
         if drift.d2 > 0.25 * self.skin * self.skin {
             self.rebuild()?;
-        } else if !self.close_budget.spend(self.dt, drift.vmax2.sqrt()) {
+        } else if !self
+            .close_budget
+            .spend(self.dt, drift.vmax2_unmarked.sqrt())
+        {
             self.filter_close_pairs();
         }
         Ok(())
@@ -855,6 +865,10 @@ impl DemWorld {
     /// Close-list filters so far (each neighbour rebuild does one).
     pub fn close_filter_count(&self) -> u64 {
         self.close_filters
+    }
+    /// Particles marked fast at the last close-list filter (all their Verlet pairs kept).
+    pub fn fast_marked(&self) -> usize {
+        self.fast.iter().filter(|&&f| f).count()
     }
 }
 
