@@ -408,6 +408,7 @@ pub fn dem_medium(scene: &LoadedScene, bed: &Bed, robot: &RobotBody) -> Result<D
         mu_body_particle,
         threads,
         active_region,
+        verlet_skin,
         ..
     } = &scene.scene.medium
     else {
@@ -416,6 +417,7 @@ pub fn dem_medium(scene: &LoadedScene, bed: &Bed, robot: &RobotBody) -> Result<D
     let s = &scene.scene;
     let mut cfg = bed.spec().dem_config(*threads);
     cfg.contact.mu_bp = *mu_body_particle;
+    cfg.skin = *verlet_skin;
     cfg.gravity = -s.gravity_m_s2[2];
     cfg.dt = Some(s.time.dt_s);
     let mut links = Vec::new();

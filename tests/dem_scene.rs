@@ -37,6 +37,13 @@ fn dem_fields_are_validated_by_name() {
     assert!(error("bed = \"a.bed\"\nmu_body_particle = -0.1").contains("medium.mu_body_particle"));
     assert!(error("bed = \"a.bed\"\nthreads = 0").contains("medium.threads"));
     assert!(error("bed = \"a.bed\"\nburial_depth_m = nan").contains("medium.burial_depth_m"));
+    for skin in ["0.0", "-0.1", "1.5", "nan"] {
+        let e = error(&format!("bed = \"a.bed\"\nverlet_skin = {skin}"));
+        assert!(
+            e.contains("medium.verlet_skin") && e.contains("(0, 1]"),
+            "{e}"
+        );
+    }
     let ok = LoadedScene::from_str(&scene("bed = \"a.bed\""), "t", None, &[]).unwrap();
     assert_eq!(ok.scene.medium.kind(), "dem");
     // a missing bed file is an error of setup, naming the file

@@ -334,6 +334,7 @@ const KEYS: &[&str] = &[
     "medium.bed_spec",
     "medium.bed_replicate",
     "medium.threads",
+    "medium.verlet_skin",
     "medium.burial_depth_m",
     "medium.mu_body_particle",
     "time.duration_s",

@@ -261,6 +261,12 @@ pub enum MediumSection {
         /// Depth of the robot's root frame (its mid-plane) below the bed surface (m).
         #[serde(default = "default_burial")]
         burial_depth_m: f64,
+        /// Verlet skin as a fraction of the largest grain diameter: the neighbour lists hold
+        /// the pairs within it and are rebuilt when a grain has moved half of it. Larger means
+        /// rarer rebuilds and longer lists; it changes no physics, only the summation order
+        /// (so the last bits). Default 0.1 (LAMMPS's bench value).
+        #[serde(default = "default_verlet_skin")]
+        verlet_skin: f64,
         /// The active region: particles far from the robot and at rest are frozen (README
         /// "Active region"). Absent = off; `{}` = on with the defaults.
         #[serde(default)]
@@ -353,6 +359,9 @@ fn one_thread() -> usize {
 }
 fn default_burial() -> f64 {
     0.05
+}
+fn default_verlet_skin() -> f64 {
+    crate::medium::dem::DEFAULT_SKIN
 }
 
 fn paper_k() -> f64 {

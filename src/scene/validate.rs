@@ -192,6 +192,7 @@ pub fn validate(scene: &Scene, source: &str) -> Result<()> {
             mu_body_particle,
             threads,
             burial_depth_m,
+            verlet_skin,
             active_region,
         } => {
             if let Some(ar) = active_region {
@@ -229,6 +230,13 @@ pub fn validate(scene: &Scene, source: &str) -> Result<()> {
                 return Err(c.fail("medium.threads", threads, "must be 1 … 1024"));
             }
             c.finite("medium.burial_depth_m", &[*burial_depth_m])?;
+            if !(*verlet_skin > 0.0 && *verlet_skin <= 1.0) {
+                return Err(c.fail(
+                    "medium.verlet_skin",
+                    verlet_skin,
+                    "must be in (0, 1] (a fraction of the largest grain diameter)",
+                ));
+            }
             let g = scene.gravity_m_s2;
             if g[0] != 0.0 || g[1] != 0.0 || g[2] > 0.0 {
                 return Err(c.fail(

@@ -134,7 +134,7 @@ impl BedSpec {
             contact: self.contact,
             gravity: STANDARD_GRAVITY,
             dt: self.dt,
-            skin: 0.1,
+            skin: super::DEFAULT_SKIN,
             close_gap: super::close_list::GAP_OF_SKIN,
             threads,
             watchdog: WatchdogParams::default(),

@@ -72,6 +72,11 @@ pub struct DemConfig {
     pub activity: Option<ActivityParams>,
 }
 
+/// Default Verlet skin as a fraction of the largest diameter (LAMMPS bench: 0.1). The paper
+/// scene runs faster with 0.2 (`medium.verlet_skin`, BENCHMARKS.md): its few fast grains
+/// trigger a rebuild every ≈ 19 steps at 0.1; the settled bench is ≈ 7 % slower with 0.2.
+pub const DEFAULT_SKIN: f64 = 0.1;
+
 impl DemConfig {
     pub fn new(container: Container) -> Self {
         DemConfig {
@@ -79,7 +84,7 @@ impl DemConfig {
             contact: ContactParams::default(),
             gravity: STANDARD_GRAVITY,
             dt: None,
-            skin: 0.1,
+            skin: DEFAULT_SKIN,
             close_gap: close_list::GAP_OF_SKIN,
             threads: 1,
             watchdog: WatchdogParams::default(),
