@@ -150,7 +150,6 @@ pub fn contact_force(
 /// What one link shape found in a coupling pass (buffers reused between passes).
 #[derive(Default)]
 struct ShapeScan {
-    candidates: Vec<ParticleView>,
     /// (particle id, force on the particle, contact point), sorted by particle id.
     contacts: Vec<(u32, Vector, Vector)>,
     max_overlap_ratio: f64,
@@ -271,17 +270,15 @@ fn scan_shape(
     law: &PairParams,
     sc: &mut ShapeScan,
 ) {
-    sc.candidates.clear();
     sc.contacts.clear();
     sc.max_overlap_ratio = 0.0;
     sc.tunnel = None;
-    let cands = &mut sc.candidates;
-    world.for_each_in_aabb(lo, hi, |p| cands.push(p));
     // Most candidates of the world-frame AABB are clear of the shape; a sphere clear of the
     // shape's local AABB (by more than 1 nm, against rounding) is clear of the shape, and the
-    // exact query is skipped for it.
+    // exact query is skipped for it. (Each candidate is handled as the query yields it.)
     let local = shape.compute_local_aabb();
-    for p in &sc.candidates {
+    world.for_each_in_aabb(lo, hi, |p| {
+        let p = &p;
         let rel_speed = (p.vel - link.point_velocity(p.pos)).length();
         let x = pose.inverse_transform_point(p.pos);
         let clear =
@@ -304,12 +301,12 @@ fn scan_shape(
             sc.tunnel = Some(cand);
         }
         let Some(c) = contact else {
-            continue;
+            return;
         };
         let f = contact_force(&c, p, link, law);
         sc.contacts.push((p.id, f, c.point));
         sc.max_overlap_ratio = sc.max_overlap_ratio.max(c.delta / p.radius);
-    }
+    });
     // applied in id order (a particle is found once per shape), whatever the grid's slot order
     sc.contacts.sort_unstable_by_key(|c| c.0);
 }
@@ -409,7 +406,6 @@ mod tests {
             vel: Vector::new(0.02, -0.01, -0.03),
             omega: Vector::new(3.0, 1.0, -2.0),
             radius: r,
-            mass: 1e-4,
         };
         let link = LinkState {
             pose,

@@ -765,7 +765,6 @@ impl DemWorld {
             vel,
             omega,
             radius: self.p.radius[s],
-            mass: self.p.mass(s),
         }
     }
     /// States in id order.

@@ -12,7 +12,6 @@ pub struct ParticleView {
     pub vel: Vector,
     pub omega: Vector,
     pub radius: f64,
-    pub mass: f64,
 }
 
 impl DemWorld {
@@ -99,7 +98,6 @@ impl DemWorld {
                             vel: self.p.vel[s],
                             omega: self.p.omega[s],
                             radius: r,
-                            mass: self.p.mass(s),
                         });
                     }
                 }
