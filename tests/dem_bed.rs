@@ -44,7 +44,7 @@ fn settled_bed_walls_carry_the_total_weight() {
     // the criterion the builder stopped on, evaluated on the saved state
     let ke_ratio = w.kinetic_energy() / ke_unit;
     let weight: f64 =
-        (0..w.len()).map(|i| w.particle(i as u32).mass).sum::<f64>() * w.config().gravity;
+        (0..w.len()).map(|i| w.particle_mass(i as u32)).sum::<f64>() * w.config().gravity;
     let steps = (0.1 / w.dt()).round() as usize;
     let mut fz_sum = 0.0;
     let (mut lo, mut hi) = (f64::INFINITY, 0.0f64);

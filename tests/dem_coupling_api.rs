@@ -61,7 +61,7 @@ fn external_force_between_compute_and_finish_gives_f_equals_m_a() {
         density: 1030.0,
     };
     let mut w = DemWorld::new(cfg, &[s]).unwrap();
-    let m = w.particle(0).mass;
+    let m = w.particle_mass(0);
     let f = Vector::new(1e-4, 0.0, 0.0);
     let n = 100;
     for _ in 0..n {

@@ -756,6 +756,12 @@ impl DemWorld {
         }
     }
 
+    /// Mass of particle `id` (kg).
+    pub fn particle_mass(&self, id: u32) -> f64 {
+        self.p.mass(self.p.slot_of[id as usize] as usize)
+    }
+
+    /// Position, velocities and radius of particle `id` (at the step boundary).
     pub fn particle(&self, id: u32) -> ParticleView {
         let s = self.p.slot_of[id as usize] as usize;
         let (vel, omega) = self.synced_velocity(s);
