@@ -36,7 +36,8 @@ use rayon::prelude::*;
 /// Close-list gap as a fraction of the Verlet skin. Measured with the 0.1 d skin: on the
 /// settled 1e5 bed the force pass's list shrinks from 8.3 to 6.7 neighbours per particle and
 /// is filtered 3 times in 494 steps; in the paper scene (dt 4e-5 s, grains pushed at
-/// ≈ 0.3 m/s) to 79 % of the Verlet list, filtered every ≈ 3.5 steps (BENCHMARKS.md).
+/// ≈ 0.3 m/s) to 79 % of the Verlet list, filtered every ≈ 3.5 steps before fast grains were
+/// marked (BENCHMARKS.md; now the filters there come mostly with the rebuilds).
 pub const GAP_OF_SKIN: f64 = 0.2;
 
 /// The number of steps the budget should last when spent at the speed of the unmarked
