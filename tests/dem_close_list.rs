@@ -52,7 +52,7 @@ fn run(close_gap: f64, dt: f64, slow: f64, fast: f64) -> Run {
 }
 
 /// At dt 1e-5 s no grain of the stirred bed (|v| ≤ 0.17 m/s) reaches the fast speed
-/// (0.37 m/s for this gap and step), so this checks the plain budget.
+/// (≈ 0.4 m/s for this gap and step), so this checks the plain budget.
 #[test]
 fn close_list_gives_the_states_of_every_verlet_pair_bitwise() {
     let all = run(1.0, 1e-5, 0.1, 0.1);
@@ -76,7 +76,7 @@ fn close_list_gives_the_states_of_every_verlet_pair_bitwise() {
     assert!(all.bits == close.bits, "states differ with the close list");
 }
 
-/// At dt 4e-5 s the fast speed is 0.092 m/s: one grain in ten, shot at up to ±0.3 m/s per
+/// At dt 4e-5 s the fast speed is ≈ 0.1 m/s: one grain in ten, shot at up to ±0.3 m/s per
 /// component through a bed stirred at ±0.01 m/s, is marked fast at the filters, so their pairs
 /// are all kept and the budget follows the slow rest (and every grain they hit). The states
 /// must still be bitwise those of every Verlet pair. (Leaving the marked particles' pairs with

@@ -49,7 +49,7 @@ pub const TARGET_FILTER_STEPS: f64 = 16.0;
 
 /// Speed above which a particle is marked fast at a filter with gap `gap` and step `dt`:
 /// the speed that spends the budget ([`CloseBudget::new`]) in [`TARGET_FILTER_STEPS`] steps.
-/// (In a settled bed at dt 1e-5 s this is 0.37 m/s for 6 mm grains: none is marked.)
+/// (In a settled bed of 6 mm grains at dt 1e-5 s this is ≈ 0.4 m/s: none is marked.)
 pub fn fast_speed(gap: f64, dt: f64) -> f64 {
     CloseBudget::new(gap).left / (TARGET_FILTER_STEPS * dt)
 }
