@@ -51,22 +51,18 @@ fn run(close_gap: f64, dt: f64, slow: f64, fast: f64) -> Run {
     }
 }
 
-/// At dt 1e-5 s no grain of the stirred bed (|v| ≤ 0.17 m/s) reaches the fast speed
-/// (≈ 0.4 m/s for this gap and step), so this checks the plain budget.
-#[test]
-fn close_list_gives_the_states_of_every_verlet_pair_bitwise() {
-    let all = run(1.0, 1e-5, 0.1, 0.1);
-    let close = run(0.2, 1e-5, 0.1, 0.1);
+/// The close-list run `close` against the every-pair run `all`: the same rebuilds, filters
+/// beyond the one each rebuild does (or the budget path is not exercised), a close list below
+/// 90 % of the Verlet list (or it is no real subset and the test shows nothing), and bitwise
+/// the same states.
+fn assert_same_states_with_a_real_close_list(all: &Run, close: &Run) {
     assert_eq!(all.rebuilds, close.rebuilds, "same neighbour rebuilds");
-    assert_eq!(close.max_fast, 0, "no particle is fast at this step");
-    // the budget path must be exercised: filters beyond the one each rebuild does
     assert!(
         close.filters > 2 * close.rebuilds,
         "{} filters for {} rebuilds",
         close.filters,
         close.rebuilds
     );
-    // and the close list must be a real subset, or the test shows nothing
     assert!(
         close.mean_close < 0.9 * all.mean_close,
         "{} vs {}",
@@ -74,6 +70,16 @@ fn close_list_gives_the_states_of_every_verlet_pair_bitwise() {
         all.mean_close
     );
     assert!(all.bits == close.bits, "states differ with the close list");
+}
+
+/// At dt 1e-5 s no grain of the stirred bed (|v| ≤ 0.17 m/s) reaches the fast speed
+/// (≈ 0.4 m/s for this gap and step), so this checks the plain budget.
+#[test]
+fn close_list_gives_the_states_of_every_verlet_pair_bitwise() {
+    let all = run(1.0, 1e-5, 0.1, 0.1);
+    let close = run(0.2, 1e-5, 0.1, 0.1);
+    assert_eq!(close.max_fast, 0, "no particle is fast at this step");
+    assert_same_states_with_a_real_close_list(&all, &close);
 }
 
 /// At dt 4e-5 s the fast speed is ≈ 0.1 m/s: one grain in ten, shot at up to ±0.3 m/s per
@@ -86,19 +92,6 @@ fn close_list_gives_the_states_of_every_verlet_pair_bitwise() {
 fn fast_marks_keep_the_states_of_every_verlet_pair_bitwise() {
     let all = run(1.0, 4e-5, 0.01, 0.3);
     let close = run(0.2, 4e-5, 0.01, 0.3);
-    assert_eq!(all.rebuilds, close.rebuilds, "same neighbour rebuilds");
     assert!(close.max_fast > 100, "{} marked fast", close.max_fast);
-    assert!(
-        close.filters > 2 * close.rebuilds,
-        "{} filters for {} rebuilds",
-        close.filters,
-        close.rebuilds
-    );
-    assert!(
-        close.mean_close < 0.95 * all.mean_close,
-        "{} vs {}",
-        close.mean_close,
-        all.mean_close
-    );
-    assert!(all.bits == close.bits, "states differ with the close list");
+    assert_same_states_with_a_real_close_list(&all, &close);
 }
