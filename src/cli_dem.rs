@@ -5,6 +5,7 @@
 use crate::error::{Error, Result};
 use crate::medium::dem::bed::{build_bed, BedSpec};
 use crate::medium::dem::bench::bench_dem;
+use crate::medium::dem::Fusion;
 use clap::Args;
 use std::io::IsTerminal;
 use std::path::PathBuf;
@@ -39,6 +40,10 @@ pub struct BenchDemArgs {
     /// Print the report as JSON.
     #[arg(long)]
     pub json: bool,
+    /// Run the drift and the force pass as separate passes on every step instead of fusing
+    /// them where predicted (the same results: for comparing the two in one binary).
+    #[arg(long)]
+    pub separate_passes: bool,
 }
 
 pub fn run_bed(args: &BedArgs) -> Result<()> {
@@ -85,7 +90,12 @@ pub fn run_bench(args: &BenchDemArgs) -> Result<()> {
         ));
     }
     let steps = args.steps.unwrap_or((50_000_000 / args.particles).max(200));
-    let r = bench_dem(args.particles, args.threads, steps, args.repeats)?;
+    let fusion = if args.separate_passes {
+        Fusion::Never
+    } else {
+        Fusion::Predicted
+    };
+    let r = bench_dem(args.particles, args.threads, steps, args.repeats, fusion)?;
     if args.json {
         println!("{}", serde_json::to_string_pretty(&r).unwrap_or_default());
     } else {

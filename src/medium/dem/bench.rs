@@ -5,6 +5,7 @@
 
 use super::bed::Bed;
 use super::lammps::read_lammps_bytes;
+use super::Fusion;
 use crate::error::Result;
 use std::time::Instant;
 
@@ -32,6 +33,10 @@ pub struct BenchReport {
     pub close_filters: u64,
     /// Mean close-list length (the pairs the force pass evaluates), counted as a full list.
     pub mean_close_neighbours: f64,
+    /// Timed steps whose drift ran fused into the force pass, and those of them redone
+    /// (`DemWorld::drift_and_forces`).
+    pub fused_steps: u64,
+    pub fused_redos: u64,
 }
 
 impl std::fmt::Display for BenchReport {
@@ -41,7 +46,8 @@ impl std::fmt::Display for BenchReport {
             "DEM bench: {} particles, {} threads, {} × {} steps in {:.3} s\n\
              particle-steps/s {:.4e}{}\nbytes/particle {:.0}\nwall s per simulated s {:.1}\n\
              neighbour rebuilds {}, mean list length {:.1}\n\
-             close-list filters {}, mean close-list length {:.1}",
+             close-list filters {}, mean close-list length {:.1}\n\
+             steps with the drift fused into the force pass {} ({} redone)",
             self.particles,
             self.threads,
             self.segment_rates.len(),
@@ -63,7 +69,9 @@ impl std::fmt::Display for BenchReport {
             self.neighbour_rebuilds,
             self.mean_neighbours,
             self.close_filters,
-            self.mean_close_neighbours
+            self.mean_close_neighbours,
+            self.fused_steps,
+            self.fused_redos
         )
     }
 }
@@ -87,19 +95,23 @@ pub fn factors(n: usize, base: usize) -> (usize, usize) {
     (f / ry, ry)
 }
 
-/// `repeats` timed segments of `steps` steps each on the settled bed, after 50 warm-up steps.
+/// `repeats` timed segments of `steps` steps each on the settled bed, after 50 warm-up steps,
+/// with the drift fused into the force pass as `fusion` says (the same results either way).
 pub fn bench_dem(
     particles: usize,
     threads: usize,
     steps: usize,
     repeats: usize,
+    fusion: Fusion,
 ) -> Result<BenchReport> {
     let base = reference_bed()?;
     let (rx, ry) = factors(particles, base.states.len());
     let bed = base.replicate(rx, ry)?;
     let mut w = bed.world(threads.max(1), Some(1e-5))?;
+    w.set_fusion(fusion);
     w.run(50)?; // warm-up: caches, first rebuilds
     let (r0, f0) = (w.rebuild_count(), w.close_filter_count());
+    let (s0, d0) = w.fused_step_counts();
     let n = w.len();
     let repeats = repeats.max(1);
     let mut rates = Vec::with_capacity(repeats);
@@ -125,6 +137,8 @@ pub fn bench_dem(
         mean_neighbours: w.mean_neighbours(),
         close_filters: w.close_filter_count() - f0,
         mean_close_neighbours: w.mean_close_neighbours(),
+        fused_steps: w.fused_step_counts().0 - s0,
+        fused_redos: w.fused_step_counts().1 - d0,
     })
 }
 

@@ -163,6 +163,11 @@ impl CloseBudget {
         self.left -= dt * vmax;
         self.left > 0.0
     }
+
+    /// Whether [`spend`](Self::spend) would return true (the budget unchanged).
+    pub fn would_last(&self, dt: f64, vmax: f64) -> bool {
+        self.left - dt * vmax > 0.0
+    }
 }
 
 #[cfg(test)]

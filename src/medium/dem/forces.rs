@@ -8,11 +8,13 @@
 //! lies in the strip of `i` or the next one, so all even strips run in parallel, then all odd
 //! strips, then the few far pairs (wrapping a periodic long axis) serially. Strips depend only
 //! on the particles, so every particle receives its contributions in the same order for any
-//! thread count and the result is bitwise the same.
+//! thread count and the result is bitwise the same. [`compute_fused`] runs the drift of each
+//! even task's two strips at the start of that task (the same order of contributions again).
 
 use super::contact::PairParams;
 use super::container::{wall_contact, Container};
 use super::grid::{NeighbourList, ONE_SIDED, SLOT_BITS, SLOT_MASK};
+use super::integrate::{Drift, DriftArrays, DriftStep};
 use super::particles::{Acc, Particles};
 use crate::math::Vector;
 use rayon::prelude::*;
@@ -50,14 +52,78 @@ pub struct ForceCtx<'a> {
     pub inv_r_min: f64,
 }
 
-/// Particle arrays the pair kernel reads.
+/// Particle arrays the pair kernel reads, as raw pointers: in the fused drift and force pass
+/// ([`compute_fused`]) other tasks drift other slot ranges of the same arrays meanwhile, so no
+/// task may hold a shared reference to a whole array (it would claim those ranges unchanging).
 #[derive(Clone, Copy)]
-pub struct PairInput<'a> {
-    pub pos: &'a [Vector],
-    pub vel: &'a [Vector],
-    pub omega: &'a [Vector],
-    pub radius: &'a [f64],
-    pub inv_mass: &'a [f64],
+pub struct PairInput {
+    pos: *const Vector,
+    vel: *const Vector,
+    omega: *const Vector,
+    radius: *const f64,
+    inv_mass: *const f64,
+    len: usize,
+}
+// SAFETY: the tasks reading through it read only slots that no task writes meanwhile (their
+// own strips, drifted by themselves, and the frozen slots), see `compute_fused`.
+unsafe impl Send for PairInput {}
+unsafe impl Sync for PairInput {}
+
+impl PairInput {
+    fn of(p: &mut Particles) -> Self {
+        Self::of_raw(p)
+    }
+
+    /// The views, taken with `as_ptr` (no reference to the elements is created, so pointers
+    /// taken from the same vectors for writing stay valid).
+    fn of_raw(p: &mut Particles) -> Self {
+        PairInput {
+            pos: p.pos.as_ptr(),
+            vel: p.vel.as_ptr(),
+            omega: p.omega.as_ptr(),
+            radius: p.radius.as_ptr(),
+            inv_mass: p.inv_mass.as_ptr(),
+            len: p.len(),
+        }
+    }
+
+    /// The state arrays as flat f64 (x, y, z per slot) and the radii, for the intrinsics
+    /// kernel.
+    pub(super) fn raw(&self) -> (*const f64, *const f64, *const f64, *const f64) {
+        (
+            self.pos as *const f64,
+            self.vel as *const f64,
+            self.omega as *const f64,
+            self.radius,
+        )
+    }
+
+    // Readers of slot `s`. Callers guarantee `s` is in bounds and not written meanwhile.
+    #[inline(always)]
+    unsafe fn pos(&self, s: usize) -> Vector {
+        debug_assert!(s < self.len);
+        *self.pos.add(s)
+    }
+    #[inline(always)]
+    unsafe fn vel(&self, s: usize) -> Vector {
+        debug_assert!(s < self.len);
+        *self.vel.add(s)
+    }
+    #[inline(always)]
+    unsafe fn omega(&self, s: usize) -> Vector {
+        debug_assert!(s < self.len);
+        *self.omega.add(s)
+    }
+    #[inline(always)]
+    unsafe fn radius(&self, s: usize) -> f64 {
+        debug_assert!(s < self.len);
+        *self.radius.add(s)
+    }
+    #[inline(always)]
+    unsafe fn inv_mass(&self, s: usize) -> f64 {
+        debug_assert!(s < self.len);
+        *self.inv_mass.add(s)
+    }
 }
 
 /// Force and torque arrays shared by the strip tasks (opaque outside this module).
@@ -73,6 +139,14 @@ unsafe impl Send for Out {}
 unsafe impl Sync for Out {}
 
 impl Out {
+    fn of(p: &mut Particles) -> Self {
+        Out {
+            force: p.force.as_mut_ptr(),
+            torque: p.torque.as_mut_ptr(),
+            len: p.force.len(),
+        }
+    }
+
     /// The force and torque arrays as flat f64 (x, y, z, 0 per slot), for the intrinsics kernel.
     pub(super) fn raw(&self) -> (*mut f64, *mut f64) {
         (self.force as *mut f64, self.torque as *mut f64)
@@ -109,32 +183,15 @@ pub fn compute(
     compute_with(kernel(), p, nl, ctx, pool, added)
 }
 
-/// [`compute`] with a given build of the strip kernel.
+/// [`compute`] with a given build of the kernels.
 pub fn compute_with(
-    kern: Kernel,
+    kern: Kernels,
     p: &mut Particles,
     nl: &NeighbourList,
     ctx: &ForceCtx,
     pool: Option<&rayon::ThreadPool>,
     added: bool,
 ) -> OverlapMax {
-    let Particles {
-        pos,
-        vel,
-        omega,
-        force,
-        torque,
-        radius,
-        inv_mass,
-        ..
-    } = p;
-    let inp = PairInput {
-        pos,
-        vel,
-        omega,
-        radius,
-        inv_mass,
-    };
     let zero = |(f, t): (&mut [Acc], &mut [Acc])| {
         f.fill(Acc::ZERO);
         t.fill(Acc::ZERO);
@@ -142,55 +199,118 @@ pub fn compute_with(
     const ZCHUNK: usize = 8192;
     // frozen particles (slots from nl.active on) keep zero force: they do not move
     let na = nl.active;
+    let (force, torque) = (&mut p.force[..na], &mut p.torque[..na]);
     match pool {
         _ if added => {}
         Some(pool) => pool.install(|| {
-            force[..na]
+            force
                 .par_chunks_mut(ZCHUNK)
-                .zip(torque[..na].par_chunks_mut(ZCHUNK))
+                .zip(torque.par_chunks_mut(ZCHUNK))
                 .for_each(zero)
         }),
-        None => zero((&mut force[..na], &mut torque[..na])),
+        None => zero((force, torque)),
     }
-    let out = Out {
-        force: force.as_mut_ptr(),
-        torque: torque.as_mut_ptr(),
-        len: force.len(),
+    let (inp, out) = (PairInput::of(p), Out::of(p));
+    strip_passes(kern, inp, out, nl, ctx, pool, |_| (), (), |_, _| ()).0
+}
+
+/// The drift pass fused into the force pass: each even strip task first drifts its strip and
+/// the next (`integrate::DriftArrays::drift`, which clears their forces), then computes its
+/// strip's pairs, whose partners all lie in those two strips or are frozen; the odd strips
+/// and the far pairs follow as in [`compute`], once everything has drifted. The drift and
+/// the force pass of a step thus stream the particle arrays once instead of twice, and both
+/// give exactly the bits of [`integrate::kick_drift`] then [`compute`] with the same lists.
+/// Returns the force pass's largest overlap and what the drift saw (see `DemWorld::step`
+/// for what is done when the drift shows the lists were stale).
+pub fn compute_fused(
+    p: &mut Particles,
+    nl: &NeighbourList,
+    ctx: &ForceCtx,
+    pool: Option<&rayon::ThreadPool>,
+    x_ref: &[Vector],
+    fast: &[bool],
+    st: &DriftStep,
+) -> (OverlapMax, Drift) {
+    assert_eq!(fast.len(), nl.active, "one fast mark per active particle");
+    let drift = DriftArrays::new(p, x_ref, fast);
+    let (inp, out) = (PairInput::of_raw(p), Out::of(p));
+    let strips = &nl.strips;
+    let last = strips.len() - 1;
+    let before = |k: usize| {
+        let (lo, hi) = (
+            strips[2 * k] as usize,
+            strips[(2 * k + 2).min(last)] as usize,
+        );
+        // SAFETY: even task k is the only one touching strips 2k and 2k + 1 (see `Out`), and
+        // this is the first thing it does.
+        unsafe { drift.drift(lo, hi, st) }
     };
+    strip_passes(
+        kernel(),
+        inp,
+        out,
+        nl,
+        ctx,
+        pool,
+        before,
+        Drift::NONE,
+        Drift::join,
+    )
+}
+
+/// The two colour passes over the strips, then the far pairs serially; `before(k)` runs at
+/// the start of even task `k` (strip 2k), its results joined with `join` from `none`.
+#[allow(clippy::too_many_arguments)]
+fn strip_passes<D: Copy + Send + Sync>(
+    kern: Kernels,
+    inp: PairInput,
+    out: Out,
+    nl: &NeighbourList,
+    ctx: &ForceCtx,
+    pool: Option<&rayon::ThreadPool>,
+    before: impl Fn(usize) -> D + Sync,
+    none: D,
+    join: impl Fn(D, D) -> D + Sync + Copy,
+) -> (OverlapMax, D) {
     let strips = nl.strip_count();
     let mut worst = OverlapMax::default();
+    let mut seen = none;
     for colour in 0..2 {
         let run = |k: usize| {
+            let d = if colour == 0 { before(k) } else { none };
             let s = 2 * k + colour;
             let (lo, hi) = (nl.strips[s] as usize, nl.strips[s + 1] as usize);
             // SAFETY: see `Out`: this task writes slots of strips s and s + 1 only.
-            let (d, i) = unsafe { kern(lo, hi, inp, nl, ctx, out) };
-            OverlapMax {
-                ratio: d.max(0.0) * ctx.inv_r_min,
+            let (delta, i) = unsafe { (kern.strip)(lo, hi, inp, nl, ctx, out) };
+            let w = OverlapMax {
+                ratio: delta.max(0.0) * ctx.inv_r_min,
                 slot: i,
-            }
+            };
+            (w, d)
         };
+        let both = |a: (OverlapMax, D), b: (OverlapMax, D)| (pick(a.0, b.0), join(a.1, b.1));
         let tasks = (strips + 1 - colour) / 2;
-        let w = match pool {
+        let (w, d) = match pool {
             Some(pool) => pool.install(|| {
                 (0..tasks)
                     .into_par_iter()
                     .map(run)
-                    .reduce(OverlapMax::default, pick)
+                    .reduce(|| (OverlapMax::default(), none), both)
             }),
-            None => (0..tasks).map(run).fold(OverlapMax::default(), pick),
+            None => (0..tasks)
+                .map(run)
+                .fold((OverlapMax::default(), none), both),
         };
         worst = pick(worst, w);
+        seen = join(seen, d);
     }
     // SAFETY: no other task is running.
-    let (d, i) = unsafe { far_pairs(inp, nl, ctx, out) };
-    pick(
-        worst,
-        OverlapMax {
-            ratio: d.max(0.0) * ctx.inv_r_min,
-            slot: i,
-        },
-    )
+    let (d, i) = unsafe { (kern.far)(inp, nl, ctx, out) };
+    let far = OverlapMax {
+        ratio: d.max(0.0) * ctx.inv_r_min,
+        slot: i,
+    };
+    (pick(worst, far), seen)
 }
 
 /// Lanes of the pair loop: four neighbours at a time, so that with AVX2 one vector
@@ -207,25 +327,48 @@ const W: usize = 4;
 pub type Kernel =
     unsafe fn(usize, usize, PairInput, &NeighbourList, &ForceCtx, Out) -> (f64, usize);
 
-/// The kernel for this CPU. Both builds execute the same IEEE operations in the same order
+/// Signature of the far-pair kernel: the far pairs in list order, serially; returns the
+/// largest overlap and its first partner.
+///
+/// # Safety
+/// No other thread may touch the force/torque arrays meanwhile.
+pub type FarKernel = unsafe fn(PairInput, &NeighbourList, &ForceCtx, Out) -> (f64, usize);
+
+/// The strip and far-pair kernels of one build.
+#[derive(Clone, Copy)]
+pub struct Kernels {
+    pub strip: Kernel,
+    pub far: FarKernel,
+}
+
+/// The kernels for this CPU. Both builds execute the same IEEE operations in the same order
 /// (no fused multiply-add: Rust never contracts), so results are bitwise identical.
-pub fn kernel() -> Kernel {
+pub fn kernel() -> Kernels {
     #[cfg(target_arch = "x86_64")]
     {
         if std::arch::is_x86_feature_detected!("avx2") {
-            return |lo, hi, inp, nl, c, out| {
-                // SAFETY: AVX2 support was checked at run time just above; the caller keeps
-                // the slot-range promise of `Kernel`.
-                unsafe { super::forces_avx2::strip_avx2(lo, hi, inp, nl, c, out) }
+            return Kernels {
+                strip: |lo, hi, inp, nl, c, out| {
+                    // SAFETY: AVX2 support was checked at run time just above; the caller
+                    // keeps the slot-range promise of `Kernel`.
+                    unsafe { super::forces_avx2::strip_avx2(lo, hi, inp, nl, c, out) }
+                },
+                far: |inp, nl, c, out| {
+                    // SAFETY: as above; the caller keeps the promise of `FarKernel`.
+                    unsafe { super::forces_avx2::far_pairs_avx2(inp, nl, c, out) }
+                },
             };
         }
     }
-    strip_portable
+    portable_kernel()
 }
 
-/// The portable build of the kernel.
-pub fn portable_kernel() -> Kernel {
-    strip_portable
+/// The portable build of the kernels.
+pub fn portable_kernel() -> Kernels {
+    Kernels {
+        strip: strip_portable,
+        far: far_pairs,
+    }
 }
 
 unsafe fn strip_portable(
@@ -342,13 +485,6 @@ unsafe fn strip_body(
     ctx: &ForceCtx,
     out: Out,
 ) -> (f64, usize) {
-    let PairInput {
-        pos,
-        vel,
-        omega,
-        radius,
-        ..
-    } = inp;
     let xg = ramp_slope(&ctx.pp);
     let mut worst = (f64::NEG_INFINITY, 0usize);
     let pad = FAR_SHIFT << SLOT_BITS;
@@ -366,14 +502,14 @@ unsafe fn strip_body(
         // the shape LLVM turns into 4-wide vector code (with the gathers inside the lane loop
         // it stayed scalar: measured 2.5× slower)
         let sh: [Vector; W] = std::array::from_fn(|l| ctx.shifts[(e4[l] >> SLOT_BITS) as usize]);
-        let pi: [Vector; W] = std::array::from_fn(|l| pos[i[l]]);
-        let pj: [Vector; W] = std::array::from_fn(|l| pos[j[l]]);
-        let vvi: [Vector; W] = std::array::from_fn(|l| vel[i[l]]);
-        let vvj: [Vector; W] = std::array::from_fn(|l| vel[j[l]]);
-        let wwi: [Vector; W] = std::array::from_fn(|l| omega[i[l]]);
-        let wwj: [Vector; W] = std::array::from_fn(|l| omega[j[l]]);
-        let ri: [f64; W] = std::array::from_fn(|l| radius[i[l]]);
-        let rj: [f64; W] = std::array::from_fn(|l| radius[j[l]]);
+        let pi: [Vector; W] = std::array::from_fn(|l| inp.pos(i[l]));
+        let pj: [Vector; W] = std::array::from_fn(|l| inp.pos(j[l]));
+        let vvi: [Vector; W] = std::array::from_fn(|l| inp.vel(i[l]));
+        let vvj: [Vector; W] = std::array::from_fn(|l| inp.vel(j[l]));
+        let wwi: [Vector; W] = std::array::from_fn(|l| inp.omega(i[l]));
+        let wwj: [Vector; W] = std::array::from_fn(|l| inp.omega(j[l]));
+        let ri: [f64; W] = std::array::from_fn(|l| inp.radius(i[l]));
+        let rj: [f64; W] = std::array::from_fn(|l| inp.radius(j[l]));
         let d: [[f64; W]; 3] =
             std::array::from_fn(|c| std::array::from_fn(|l| pi[l][c] - sh[l][c] - pj[l][c]));
         let lanes = |v: &[Vector; W]| -> [[f64; W]; 3] {
@@ -402,9 +538,9 @@ unsafe fn strip_body(
             let (il, jl) = (i[l], j[l]);
             let f = Vector::new(q[0], q[1], q[2]);
             let c = Vector::new(q[3], q[4], q[5]);
-            out.add(il, f, -(radius[il] - q[6]) * c);
+            out.add(il, f, -(inp.radius(il) - q[6]) * c);
             if e4[l] & ONE_SIDED == 0 {
-                out.add(jl, -f, -(radius[jl] - q[6]) * c);
+                out.add(jl, -f, -(inp.radius(jl) - q[6]) * c);
             }
             if delta[l] > worst.0 {
                 worst = (delta[l], il);
@@ -428,27 +564,20 @@ pub(super) unsafe fn wall_and_damping(
     out: Out,
     mut worst: (f64, usize),
 ) -> (f64, usize) {
-    let PairInput {
-        pos,
-        vel,
-        omega,
-        radius,
-        inv_mass,
-    } = inp;
     let damped = ctx.damping > 0.0;
     for i in lo..hi {
-        let (xi, ri) = (pos[i], radius[i]);
+        let (xi, ri) = (inp.pos(i), inp.radius(i));
         // most particles touch no wall: skip them before anything else is loaded (adding the
         // zero force changes no bit: the sums start at +0.0, and IEEE addition turns +0.0
         // into −0.0 only by adding −0.0 to −0.0)
         if !damped && !ctx.container.near_wall(xi, ri) {
             continue;
         }
-        let v = vel[i];
+        let (v, w) = (inp.vel(i), inp.omega(i));
         let (mut f, mut t) = (Vector::ZERO, Vector::ZERO);
         let mut wd = f64::NEG_INFINITY;
         ctx.container.for_each_wall_contact(xi, ri, |_, dw, n| {
-            let (fw, tw) = wall_contact(dw, n, ri, v, omega[i], &ctx.pw);
+            let (fw, tw) = wall_contact(dw, n, ri, v, w, &ctx.pw);
             f += fw;
             t += tw;
             wd = wd.max(dw);
@@ -457,14 +586,15 @@ pub(super) unsafe fn wall_and_damping(
             worst = (wd, i);
         }
         if damped {
-            f -= ctx.damping / inv_mass[i] * v;
+            f -= ctx.damping / inp.inv_mass(i) * v;
         }
         out.add(i, f, t);
     }
     worst
 }
 
-/// The far pairs, serially in list order (scalar law, same operations as the lanes).
+/// The far pairs, serially in list order (scalar law, same operations as the lanes): the
+/// portable [`FarKernel`].
 ///
 /// # Safety
 /// No other thread may touch the force/torque arrays meanwhile.
@@ -476,20 +606,20 @@ unsafe fn far_pairs(inp: PairInput, nl: &NeighbourList, ctx: &ForceCtx, out: Out
         let (i, j) = (i as usize, (e & SLOT_MASK) as usize);
         let sh = ctx.shifts[(e >> SLOT_BITS) as usize];
         let (q, delta) = pair_law(
-            arr(inp.pos[i] - sh - inp.pos[j]),
-            arr(inp.vel[i]),
-            arr(inp.vel[j]),
-            arr(inp.omega[i]),
-            arr(inp.omega[j]),
-            inp.radius[i],
-            inp.radius[j],
+            arr(inp.pos(i) - sh - inp.pos(j)),
+            arr(inp.vel(i)),
+            arr(inp.vel(j)),
+            arr(inp.omega(i)),
+            arr(inp.omega(j)),
+            inp.radius(i),
+            inp.radius(j),
             pp,
             xg,
         );
         let f = Vector::new(q[0], q[1], q[2]);
         let c = Vector::new(q[3], q[4], q[5]);
-        out.add(i, f, -(inp.radius[i] - q[6]) * c);
-        out.add(j, -f, -(inp.radius[j] - q[6]) * c);
+        out.add(i, f, -(inp.radius(i) - q[6]) * c);
+        out.add(j, -f, -(inp.radius(j) - q[6]) * c);
         if delta > worst.0 {
             worst = (delta, i);
         }

@@ -27,7 +27,7 @@ const _: () = assert!(std::mem::size_of::<Acc>() == 32 && std::mem::align_of::<A
 
 /// Loads `v[idx[l]]` for the four lanes as (x, y, z) registers.
 #[inline(always)]
-unsafe fn gather3(v: *const f64, idx: [usize; 4]) -> (__m256d, __m256d, __m256d) {
+pub(super) unsafe fn gather3(v: *const f64, idx: [usize; 4]) -> (__m256d, __m256d, __m256d) {
     let p = |l: usize| v.add(3 * idx[l]);
     let a0 = _mm_loadu_pd(p(0));
     let a1 = _mm_loadu_pd(p(1));
@@ -54,7 +54,7 @@ unsafe fn gather1(v: *const f64, idx: [usize; 4]) -> __m256d {
 /// Lane-major view of (x, y, z) registers: lane l's (x, y, z, 0), the layout of
 /// [`Acc`](super::particles::Acc).
 #[inline(always)]
-unsafe fn lanes(x: __m256d, y: __m256d, z: __m256d) -> [__m256d; 4] {
+pub(super) unsafe fn lanes(x: __m256d, y: __m256d, z: __m256d) -> [__m256d; 4] {
     let zero = _mm256_setzero_pd();
     let xy02 = _mm256_unpacklo_pd(x, y); // x0 y0 x2 y2
     let xy13 = _mm256_unpackhi_pd(x, y); // x1 y1 x3 y3
@@ -95,10 +95,41 @@ pub unsafe fn strip_avx2(
     ctx: &ForceCtx,
     out: Out,
 ) -> (f64, usize) {
-    let pos = inp.pos.as_ptr() as *const f64;
-    let vel = inp.vel.as_ptr() as *const f64;
-    let omega = inp.omega.as_ptr() as *const f64;
-    let radius = inp.radius.as_ptr();
+    let (k0, k1) = (nl.start[lo] as usize, nl.start[hi] as usize);
+    let worst = pairs_avx2(&nl.entries[k0..k1], &nl.pair_i[k0..k1], inp, ctx, out);
+    wall_and_damping(lo, hi, inp, ctx, out, worst)
+}
+
+/// The far pairs (see `forces::FarKernel`), AVX2 build: in list order like the strips' pairs,
+/// so lane by lane in the order of the portable `far_pairs` (no far entry is one-sided).
+///
+/// # Safety
+/// The CPU must support AVX2, and no other thread may touch the force/torque arrays meanwhile.
+#[target_feature(enable = "avx2")]
+pub unsafe fn far_pairs_avx2(
+    inp: PairInput,
+    nl: &NeighbourList,
+    ctx: &ForceCtx,
+    out: Out,
+) -> (f64, usize) {
+    pairs_avx2(&nl.far_e, &nl.far_i, inp, ctx, out)
+}
+
+/// The pairs `entries[k]` of first partners `pair_i[k]`, four at a time; returns the largest
+/// overlap and its first partner (the first in list order on ties).
+///
+/// # Safety
+/// As for the callers: AVX2, and the slots written are not touched by another thread.
+#[target_feature(enable = "avx2")]
+#[inline]
+unsafe fn pairs_avx2(
+    entries: &[u32],
+    pair_i: &[u32],
+    inp: PairInput,
+    ctx: &ForceCtx,
+    out: Out,
+) -> (f64, usize) {
+    let (pos, vel, omega, radius) = inp.raw();
     let (force, torque) = out.raw();
     // the shift table as three coordinate arrays, gathered like particle data
     let sx: [f64; 10] = std::array::from_fn(|s| ctx.shifts[s].x);
@@ -116,8 +147,7 @@ pub unsafe fn strip_avx2(
     let sign = _mm256_set1_pd(-0.0);
     let mut worst = (f64::NEG_INFINITY, 0usize);
     let pad = FAR_SHIFT << SLOT_BITS;
-    let (k0, k1) = (nl.start[lo] as usize, nl.start[hi] as usize);
-    let (entries, pair_i) = (&nl.entries[k0..k1], &nl.pair_i[k0..k1]);
+    assert_eq!(entries.len(), pair_i.len());
     let mut g = 0;
     while g < entries.len() {
         let n = (entries.len() - g).min(4);
@@ -255,5 +285,5 @@ pub unsafe fn strip_avx2(
         }
         g += 4;
     }
-    wall_and_damping(lo, hi, inp, ctx, out, worst)
+    worst
 }

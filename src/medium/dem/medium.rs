@@ -110,11 +110,7 @@ impl Medium for DemMedium {
             )));
         }
         let regions = &self.coupler.regions;
-        self.world.in_pool(|w| {
-            w.begin_step()?;
-            w.update_activity(regions)?;
-            w.compute_forces()
-        })
+        self.world.in_pool(|w| w.drift_and_forces(Some(regions)))
     }
 
     fn active_fraction(&self) -> Option<f64> {

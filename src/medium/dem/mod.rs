@@ -11,8 +11,10 @@
 //! [`DemWorld::compute_forces`] (contacts and walls), then any number of
 //! [`DemWorld::add_force`] (the robot coupling adds its reactions here), then
 //! [`DemWorld::finish_step`] (the second half kick becomes owed; watchdog).
-//! [`DemWorld::step`] does all three. Readers between steps see the kicked state
-//! ([`DemWorld::synced`]).
+//! [`DemWorld::step`] does all three. [`DemWorld::drift_and_forces`] does the first two (and
+//! the active-region update) with the same results, fusing the drift into the force pass on
+//! the steps where the last drift predicts the lists will last (`forces::compute_fused`).
+//! Readers between steps see the kicked state ([`DemWorld::synced`]).
 
 pub mod activity;
 pub mod bed;
@@ -25,6 +27,7 @@ pub mod forces;
 pub mod forces_avx2;
 pub mod grid;
 pub mod integrate;
+mod integrate_avx2;
 pub mod lammps;
 pub mod medium;
 pub mod particles;
@@ -46,6 +49,7 @@ use crate::math::{Vector, STANDARD_GRAVITY};
 use close_list::CloseBudget;
 use forces::{ForceCtx, OverlapMax};
 use grid::{Grid, NeighbourList};
+use integrate::Drift;
 use particles::Acc;
 
 /// Everything about a DEM world except the particles.
@@ -70,6 +74,18 @@ pub struct DemConfig {
     pub damping: f64,
     /// The active region (frozen far-away particles at rest); `None` = every particle moves.
     pub activity: Option<ActivityParams>,
+}
+
+/// When a step's drift runs fused into its force pass ([`DemWorld::drift_and_forces`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Fusion {
+    /// When the last drift predicts the lists will last (the default).
+    Predicted,
+    /// Whenever no activity update is due (the forces are computed again on every step that
+    /// rebuilds or filters: for tests of that path).
+    Always,
+    /// Never (the separate passes: for comparisons).
+    Never,
 }
 
 /// Default Verlet skin as a fraction of the largest diameter (LAMMPS bench: 0.1). The paper
@@ -144,6 +160,15 @@ pub struct DemWorld {
     /// The second half kick of the last finished step is still to be applied (see
     /// [`finish_step`](Self::finish_step)).
     kick_owed: bool,
+    /// What the last drift saw, from which the next step predicts whether its lists will
+    /// still do (and so whether to fuse its drift into the force pass, see
+    /// [`drift_and_forces`](Self::drift_and_forces)). Only speed depends on it.
+    last_drift: Drift,
+    fusion: Fusion,
+    /// Steps whose drift ran fused into the force pass, and those of them whose forces were
+    /// computed again because the drift showed the lists stale.
+    fused_steps: u64,
+    fused_redos: u64,
 }
 
 impl DemWorld {
@@ -234,6 +259,10 @@ impl DemWorld {
             frozen_contacts: 0,
             forces_cleared: false,
             kick_owed: false,
+            last_drift: Drift::NONE,
+            fusion: Fusion::Predicted,
+            fused_steps: 0,
+            fused_redos: 0,
             active_sum: 0.0,
         };
         w.rebuild()?;
@@ -264,6 +293,8 @@ impl DemWorld {
         self.p.force[na..].fill(Acc::ZERO);
         self.p.torque[na..].fill(Acc::ZERO);
         self.rebuilds += 1;
+        // (displacements now count from here)
+        self.last_drift.d2 = 0.0;
         self.filter_close_pairs();
         Ok(())
     }
@@ -330,6 +361,15 @@ impl DemWorld {
             self.pool.as_deref(),
         );
         self.forces_cleared = true;
+        self.after_drift(drift)?;
+        Ok(())
+    }
+
+    /// The checks and list updates after a drift: the watchdog's finiteness and step-motion
+    /// checks, then a neighbour rebuild or a close-list filter when the drift made the lists
+    /// stale. Returns whether the lists changed.
+    fn after_drift(&mut self, drift: Drift) -> Result<bool> {
+        self.last_drift = drift;
         let (step, time, dt, info) = (self.step, self.time, self.dt, &self.dt_info);
         if let Some(s) = drift.bad {
             return Err(watchdog::non_finite(step, time, self.p.id[s], dt, info));
@@ -339,13 +379,89 @@ impl DemWorld {
         watchdog::check_step_motion(&self.p, drift.vmax2, self.r_min, frac, step, time, dt, info)?;
         if drift.d2 > 0.25 * self.skin * self.skin {
             self.rebuild()?;
+            Ok(true)
         } else if !self
             .close_budget
             .spend(self.dt, drift.vmax2_unmarked.sqrt())
         {
             self.filter_close_pairs();
+            Ok(true)
+        } else {
+            Ok(false)
         }
-        Ok(())
+    }
+
+    /// [`begin_step`](Self::begin_step), the active-region update with `regions` (when given,
+    /// see [`update_activity`](Self::update_activity)) and
+    /// [`compute_forces`](Self::compute_forces): the first part of a step, with exactly
+    /// their results. When the last drift predicts that this step's lists will still do
+    /// (no rebuild, no filter: a grain may move twice as fast as the fastest did) and no
+    /// activity update is due, the drift runs **fused into the force pass**
+    /// (`forces::compute_fused`: the particle arrays streamed once instead of twice); should
+    /// the drift show the lists stale after all, they are updated and the forces computed
+    /// again, as the separate passes would have.
+    pub fn drift_and_forces(&mut self, regions: Option<&[(Vector, Vector)]>) -> Result<()> {
+        let activity = regions.and(self.cfg.activity);
+        let activity_due = activity.is_some_and(|a| {
+            self.since_activity + 1 >= a.update_every_steps || !self.touched_frozen.is_empty()
+        });
+        let fuse = match self.fusion {
+            Fusion::Predicted => self.lists_will_last(),
+            Fusion::Always => true,
+            Fusion::Never => false,
+        };
+        if activity_due || !fuse {
+            self.begin_step()?;
+            if let Some(r) = regions {
+                self.update_activity(r)?;
+            }
+            return self.compute_forces();
+        }
+        if activity.is_some() {
+            // (what update_activity does when no update is due)
+            self.since_activity += 1;
+        }
+        let st = integrate::DriftStep {
+            dt: self.dt,
+            g: self.g(),
+            owed: std::mem::take(&mut self.kick_owed),
+        };
+        let ctx = ctx_of(&self.cfg, self.r_min);
+        let pool = self.pool.as_deref();
+        let (worst, drift) = forces::compute_fused(
+            &mut self.p,
+            &self.cl,
+            &ctx,
+            pool,
+            &self.x_ref,
+            &self.fast,
+            &st,
+        );
+        self.fused_steps += 1;
+        self.forces_cleared = false;
+        if self.after_drift(drift)? {
+            self.fused_redos += 1;
+            return self.compute_forces();
+        }
+        self.check_overlap(worst)
+    }
+
+    /// When [`drift_and_forces`](Self::drift_and_forces) fuses the drift into the force pass
+    /// (the results are the same bits for any choice; only the speed differs).
+    pub fn set_fusion(&mut self, fusion: Fusion) {
+        self.fusion = fusion;
+    }
+
+    /// Whether the lists are predicted to last through the next drift: the largest
+    /// displacement plus two steps at the largest speed stays within skin/2, and the close
+    /// budget covers a step at twice the largest unmarked speed.
+    fn lists_will_last(&self) -> bool {
+        let d = self.last_drift;
+        let reach = d.d2.sqrt() + 2.0 * self.dt * d.vmax2.sqrt();
+        reach <= 0.5 * self.skin
+            && self
+                .close_budget
+                .would_last(self.dt, 2.0 * d.vmax2_unmarked.sqrt())
     }
 
     /// Contact and wall forces at the drifted positions (overwrites external forces).
@@ -353,6 +469,11 @@ impl DemWorld {
         let ctx = ctx_of(&self.cfg, self.r_min);
         let cleared = std::mem::take(&mut self.forces_cleared);
         let worst = forces::compute(&mut self.p, &self.cl, &ctx, self.pool.as_deref(), cleared);
+        self.check_overlap(worst)
+    }
+
+    /// Records the force pass's largest overlap and stops the run when it is too large.
+    fn check_overlap(&mut self, worst: OverlapMax) -> Result<()> {
         self.last_overlap = worst;
         if worst.ratio.is_nan() || worst.ratio > self.cfg.watchdog.max_overlap {
             return Err(watchdog::overlap(
@@ -717,8 +838,7 @@ impl DemWorld {
     /// One full step with no external forces.
     pub fn step(&mut self) -> Result<()> {
         self.in_pool(|w| {
-            w.begin_step()?;
-            w.compute_forces()?;
+            w.drift_and_forces(None)?;
             w.finish_step()
         })
     }
@@ -875,6 +995,12 @@ impl DemWorld {
     /// Close-list filters so far (each neighbour rebuild does one).
     pub fn close_filter_count(&self) -> u64 {
         self.close_filters
+    }
+    /// Steps whose drift ran fused into the force pass, and how many of those computed their
+    /// forces again because the lists had gone stale after all
+    /// ([`drift_and_forces`](Self::drift_and_forces)).
+    pub fn fused_step_counts(&self) -> (u64, u64) {
+        (self.fused_steps, self.fused_redos)
     }
     /// Particles marked fast at the last close-list filter (all their Verlet pairs kept).
     pub fn fast_marked(&self) -> usize {
