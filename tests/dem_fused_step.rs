@@ -3,7 +3,7 @@
 //! the forces computed again. Either way the states must be bitwise those of the separate
 //! passes (`begin_step`, `compute_forces`). Checked on the stirred reference bed (10 108
 //! spheres, dt 4e-5 s, one grain in ten at up to ±0.1 m/s, the rest at ±0.01 m/s: frequent
-//! rebuilds and close-list filters), with grains kicked to 1 m/s every 25 steps by an
+//! rebuilds and close-list filters), with grains kicked to 2 m/s every 25 steps by an
 //! external force — a speed-up the prediction cannot see coming, so some fused steps must be
 //! redone.
 
@@ -16,7 +16,9 @@ use sandswim::medium::dem::{DemWorld, Fusion};
 
 const DT: f64 = 4e-5;
 const STEPS: u64 = 1000;
-/// Speed-up of a kicked grain (m/s).
+/// Speed-up of a kicked grain (m/s): 80 µm in a step, a quarter of the skin's half, so that
+/// a kick can take a grain past skin/2 in a step that was predicted to keep the lists; the
+/// collision time at 2 m/s is still ≈ 11 steps.
 const KICK: f64 = 2.0;
 
 fn world(threads: usize) -> DemWorld {
@@ -32,7 +34,7 @@ fn world(threads: usize) -> DemWorld {
     DemWorld::new(cfg, &bed.states).unwrap()
 }
 
-/// Every 25 steps, five grains get the force that speeds them up by ≈ 1 m/s in one step
+/// Every 25 steps, five grains get the force that speeds them up by `KICK` in one step
 /// (added after the contact forces, as the robot coupling adds its forces).
 fn kick(w: &mut DemWorld, step: u64, rng: &mut SplitMix64) {
     if step % 25 != 7 {

@@ -70,13 +70,9 @@ unsafe impl Send for PairInput {}
 unsafe impl Sync for PairInput {}
 
 impl PairInput {
-    fn of(p: &mut Particles) -> Self {
-        Self::of_raw(p)
-    }
-
     /// The views, taken with `as_ptr` (no reference to the elements is created, so pointers
     /// taken from the same vectors for writing stay valid).
-    fn of_raw(p: &mut Particles) -> Self {
+    fn of(p: &mut Particles) -> Self {
         PairInput {
             pos: p.pos.as_ptr(),
             vel: p.vel.as_ptr(),
@@ -220,8 +216,8 @@ pub fn compute_with(
 /// and the far pairs follow as in [`compute`], once everything has drifted. The drift and
 /// the force pass of a step thus stream the particle arrays once instead of twice, and both
 /// give exactly the bits of [`integrate::kick_drift`] then [`compute`] with the same lists.
-/// Returns the force pass's largest overlap and what the drift saw (see `DemWorld::step`
-/// for what is done when the drift shows the lists were stale).
+/// Returns the force pass's largest overlap and what the drift saw (see
+/// `DemWorld::drift_and_forces` for what is done when the drift shows the lists were stale).
 pub fn compute_fused(
     p: &mut Particles,
     nl: &NeighbourList,
@@ -233,7 +229,7 @@ pub fn compute_fused(
 ) -> (OverlapMax, Drift) {
     assert_eq!(fast.len(), nl.active, "one fast mark per active particle");
     let drift = DriftArrays::new(p, x_ref, fast);
-    let (inp, out) = (PairInput::of_raw(p), Out::of(p));
+    let (inp, out) = (PairInput::of(p), Out::of(p));
     let strips = &nl.strips;
     let last = strips.len() - 1;
     let before = |k: usize| {

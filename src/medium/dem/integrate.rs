@@ -113,8 +113,9 @@ impl<'a> DriftArrays<'a> {
     /// Half kick(s) and drift of slots `lo..hi`, clearing their force and torque once read.
     ///
     /// # Safety
-    /// `lo <= hi <= fast.len()`, and no other thread reads or writes the state of these slots
-    /// meanwhile.
+    /// The particles given to [`new`](Self::new) are still alive, unresized and accessed as
+    /// it says, and no other thread reads or writes the state of slots `lo..hi` meanwhile
+    /// (`lo <= hi <= fast.len()` is checked).
     pub unsafe fn drift(&self, lo: usize, hi: usize, st: &DriftStep) -> Drift {
         assert!(lo <= hi && hi <= self.fast.len());
         let n = hi - lo;
