@@ -119,11 +119,13 @@ impl<'a> DriftArrays<'a> {
     pub unsafe fn drift(&self, lo: usize, hi: usize, st: &DriftStep) -> Drift {
         assert!(lo <= hi && hi <= self.fast.len());
         let n = hi - lo;
-        let xc = std::slice::from_raw_parts_mut(self.pos.add(lo), n);
-        let vc = std::slice::from_raw_parts_mut(self.vel.add(lo), n);
-        let wc = std::slice::from_raw_parts_mut(self.omega.add(lo), n);
-        let fc = std::slice::from_raw_parts_mut(self.force.add(lo), n);
-        let tc = std::slice::from_raw_parts_mut(self.torque.add(lo), n);
+        let s = State {
+            x: std::slice::from_raw_parts_mut(self.pos.add(lo), n),
+            v: std::slice::from_raw_parts_mut(self.vel.add(lo), n),
+            w: std::slice::from_raw_parts_mut(self.omega.add(lo), n),
+            f: std::slice::from_raw_parts_mut(self.force.add(lo), n),
+            t: std::slice::from_raw_parts_mut(self.torque.add(lo), n),
+        };
         let c = Consts {
             im: std::slice::from_raw_parts(self.inv_mass.add(lo), n),
             ii: std::slice::from_raw_parts(self.inv_inertia.add(lo), n),
@@ -135,13 +137,36 @@ impl<'a> DriftArrays<'a> {
             if std::arch::is_x86_feature_detected!("avx2") {
                 // SAFETY: AVX2 support was checked just above.
                 return if st.owed {
-                    super::integrate_avx2::drift_avx2::<true>(xc, vc, wc, fc, tc, c, lo, st)
+                    super::integrate_avx2::drift_avx2::<true>(s, c, lo, st)
                 } else {
-                    super::integrate_avx2::drift_avx2::<false>(xc, vc, wc, fc, tc, c, lo, st)
+                    super::integrate_avx2::drift_avx2::<false>(s, c, lo, st)
                 };
             }
         }
-        drift_slice_any(xc, vc, wc, fc, tc, c, lo, st)
+        drift_slice_any(s, c, lo, st)
+    }
+}
+
+/// The state slices of a drift range, which the pass writes: positions, velocities, angular
+/// velocities, forces and torques (the last two cleared).
+pub(super) struct State<'a> {
+    pub(super) x: &'a mut [Vector],
+    pub(super) v: &'a mut [Vector],
+    pub(super) w: &'a mut [Vector],
+    pub(super) f: &'a mut [Acc],
+    pub(super) t: &'a mut [Acc],
+}
+
+impl State<'_> {
+    /// The slots from `k` on.
+    pub(super) fn tail(&mut self, k: usize) -> State<'_> {
+        State {
+            x: &mut self.x[k..],
+            v: &mut self.v[k..],
+            w: &mut self.w[k..],
+            f: &mut self.f[k..],
+            t: &mut self.t[k..],
+        }
     }
 }
 
@@ -153,6 +178,18 @@ pub(super) struct Consts<'a> {
     pub(super) ii: &'a [f64],
     pub(super) xr: &'a [Vector],
     pub(super) fk: &'a [bool],
+}
+
+impl<'a> Consts<'a> {
+    /// The slots from `k` on.
+    pub(super) fn tail(&self, k: usize) -> Consts<'a> {
+        Consts {
+            im: &self.im[k..],
+            ii: &self.ii[k..],
+            xr: &self.xr[k..],
+            fk: &self.fk[k..],
+        }
+    }
 }
 
 /// Half kick + drift of the active particles (slots `0..active`; frozen ones stay at rest),
@@ -191,39 +228,31 @@ pub fn kick_drift(
 }
 
 /// [`drift_slice`] for either value of the owed kick.
-#[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn drift_slice_any(
-    xc: &mut [Vector],
-    vc: &mut [Vector],
-    wc: &mut [Vector],
-    fc: &mut [Acc],
-    tc: &mut [Acc],
-    c: Consts,
-    lo: usize,
-    st: &DriftStep,
-) -> Drift {
+fn drift_slice_any(s: State, c: Consts, lo: usize, st: &DriftStep) -> Drift {
     if st.owed {
-        drift_slice::<true>(xc, vc, wc, fc, tc, c, lo, st)
+        drift_slice::<true>(s, c, lo, st)
     } else {
-        drift_slice::<false>(xc, vc, wc, fc, tc, c, lo, st)
+        drift_slice::<false>(s, c, lo, st)
     }
 }
 
-/// The pass over one slot range (slots `lo..lo + xc.len()`), portable build (the AVX2 one is
-/// integrate_avx2.rs).
-#[allow(clippy::too_many_arguments)]
+/// The pass over one slot range (slots `lo..lo + s.x.len()`), portable build (the AVX2 one
+/// is integrate_avx2.rs).
 #[inline(always)]
 pub(super) fn drift_slice<const OWED: bool>(
-    xc: &mut [Vector],
-    vc: &mut [Vector],
-    wc: &mut [Vector],
-    fc: &mut [Acc],
-    tc: &mut [Acc],
+    s: State,
     c: Consts,
     lo: usize,
     st: &DriftStep,
 ) -> Drift {
+    let State {
+        x: xc,
+        v: vc,
+        w: wc,
+        f: fc,
+        t: tc,
+    } = s;
     let (dt, g) = (st.dt, st.g);
     let h = 0.5 * dt;
     let (mut d2, mut vmax2, mut vmax2_unmarked) = (0.0f64, 0.0f64, 0.0f64);
@@ -375,16 +404,14 @@ mod tests {
                     xr: &x_ref,
                     fk: &fast,
                 };
-                let db = drift_slice_any(
-                    &mut bv.pos,
-                    &mut bv.vel,
-                    &mut bv.omega,
-                    &mut bv.force,
-                    &mut bv.torque,
-                    c,
-                    0,
-                    &st,
-                );
+                let sb = State {
+                    x: &mut bv.pos,
+                    v: &mut bv.vel,
+                    w: &mut bv.omega,
+                    f: &mut bv.force,
+                    t: &mut bv.torque,
+                };
+                let db = drift_slice_any(sb, c, 0, &st);
                 b = bv;
                 assert_eq!(bits(&a), bits(&b), "owed {owed}, bad {bad:?}");
                 assert_eq!(da.bad, bad);

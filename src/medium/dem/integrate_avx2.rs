@@ -14,7 +14,7 @@
 #![cfg(target_arch = "x86_64")]
 
 use super::forces_avx2::{gather3, lanes};
-use super::integrate::{drift_slice, Consts, Drift, DriftStep};
+use super::integrate::{drift_slice, Consts, Drift, DriftStep, State};
 use super::particles::Acc;
 use crate::math::Vector;
 use std::arch::x86_64::*;
@@ -66,17 +66,19 @@ unsafe fn norm2(x: __m256d, y: __m256d, z: __m256d) -> __m256d {
 /// # Safety
 /// The CPU must support AVX2.
 #[target_feature(enable = "avx2")]
-#[allow(clippy::too_many_arguments)]
 pub(super) unsafe fn drift_avx2<const OWED: bool>(
-    xc: &mut [Vector],
-    vc: &mut [Vector],
-    wc: &mut [Vector],
-    fc: &mut [Acc],
-    tc: &mut [Acc],
+    mut s: State,
     c: Consts,
     lo: usize,
     st: &DriftStep,
 ) -> Drift {
+    let State {
+        x: xc,
+        v: vc,
+        w: wc,
+        f: fc,
+        t: tc,
+    } = &mut s;
     let n = xc.len();
     assert!(vc.len() == n && wc.len() == n && fc.len() == n && tc.len() == n);
     assert!(c.im.len() == n && c.ii.len() == n && c.xr.len() == n && c.fk.len() == n);
@@ -111,7 +113,8 @@ pub(super) unsafe fn drift_avx2<const OWED: bool>(
         );
         let (mut vx, mut vy, mut vz) = gather3(vp as *const f64, idx);
         let (mut wx, mut wy, mut wz) = gather3(wp as *const f64, idx);
-        if OWED {
+        // the owed half kick, then this step's (the same forces)
+        for _ in 0..if OWED { 2 } else { 1 } {
             (vx, vy, vz) = (
                 _mm256_add_pd(vx, hax),
                 _mm256_add_pd(vy, hay),
@@ -123,16 +126,6 @@ pub(super) unsafe fn drift_avx2<const OWED: bool>(
                 _mm256_add_pd(wz, htz),
             );
         }
-        (vx, vy, vz) = (
-            _mm256_add_pd(vx, hax),
-            _mm256_add_pd(vy, hay),
-            _mm256_add_pd(vz, haz),
-        );
-        (wx, wy, wz) = (
-            _mm256_add_pd(wx, htx),
-            _mm256_add_pd(wy, hty),
-            _mm256_add_pd(wz, htz),
-        );
         let (px, py, pz) = gather3(xp as *const f64, idx);
         let px = _mm256_add_pd(px, _mm256_mul_pd(dtv, vx));
         let py = _mm256_add_pd(py, _mm256_mul_pd(dtv, vy));
@@ -189,21 +182,6 @@ pub(super) unsafe fn drift_avx2<const OWED: bool>(
                 .map(|k| lo + k)
         },
     };
-    let tail = Consts {
-        im: &c.im[m..],
-        ii: &c.ii[m..],
-        xr: &c.xr[m..],
-        fk: &c.fk[m..],
-    };
-    let rest = drift_slice::<OWED>(
-        &mut xc[m..],
-        &mut vc[m..],
-        &mut wc[m..],
-        &mut fc[m..],
-        &mut tc[m..],
-        tail,
-        lo + m,
-        st,
-    );
+    let rest = drift_slice::<OWED>(s.tail(m), c.tail(m), lo + m, st);
     Drift::join(body, rest)
 }
