@@ -170,6 +170,13 @@ impl State<'_> {
     }
 }
 
+/// The first index whose position, velocity or angular velocity is not finite, searched
+/// after a drift range's finiteness sum came out non-finite (none when only a square
+/// overflowed: the speed check reports that).
+pub(super) fn first_non_finite(x: &[Vector], v: &[Vector], w: &[Vector]) -> Option<usize> {
+    (0..x.len()).find(|&k| !(v[k].is_finite() && w[k].is_finite() && x[k].is_finite()))
+}
+
 /// The read-only per-particle inputs of a drift range: inverse masses and inertias, the
 /// positions at the last rebuild, the fast marks.
 #[derive(Clone, Copy)]
@@ -296,10 +303,7 @@ pub(super) fn drift_slice<const OWED: bool>(
     let bad = if acc.is_finite() {
         None
     } else {
-        // (none when only a square overflowed: the speed check reports that)
-        (0..n)
-            .find(|&k| !(vc[k].is_finite() && wc[k].is_finite() && xc[k].is_finite()))
-            .map(|k| lo + k)
+        first_non_finite(xc, vc, wc).map(|k| lo + k)
     };
     Drift {
         d2,

@@ -14,7 +14,7 @@
 #![cfg(target_arch = "x86_64")]
 
 use super::forces_avx2::{gather3, lanes};
-use super::integrate::{drift_slice, Consts, Drift, DriftStep, State};
+use super::integrate::{drift_slice, first_non_finite, Consts, Drift, DriftStep, State};
 use super::particles::Acc;
 use crate::math::Vector;
 use std::arch::x86_64::*;
@@ -72,19 +72,12 @@ pub(super) unsafe fn drift_avx2<const OWED: bool>(
     lo: usize,
     st: &DriftStep,
 ) -> Drift {
-    let State {
-        x: xc,
-        v: vc,
-        w: wc,
-        f: fc,
-        t: tc,
-    } = &mut s;
-    let n = xc.len();
-    assert!(vc.len() == n && wc.len() == n && fc.len() == n && tc.len() == n);
+    let n = s.x.len();
+    assert!(s.v.len() == n && s.w.len() == n && s.f.len() == n && s.t.len() == n);
     assert!(c.im.len() == n && c.ii.len() == n && c.xr.len() == n && c.fk.len() == n);
     let m = n - n % 4;
-    let (xp, vp, wp) = (xc.as_mut_ptr(), vc.as_mut_ptr(), wc.as_mut_ptr());
-    let (fp, tp) = (fc.as_mut_ptr(), tc.as_mut_ptr());
+    let (xp, vp, wp) = (s.x.as_mut_ptr(), s.v.as_mut_ptr(), s.w.as_mut_ptr());
+    let (fp, tp) = (s.f.as_mut_ptr(), s.t.as_mut_ptr());
     let (xr, im, ii) = (c.xr.as_ptr() as *const f64, c.im.as_ptr(), c.ii.as_ptr());
     let h = 0.5 * st.dt;
     let (hv, dtv) = (_mm256_set1_pd(h), _mm256_set1_pd(st.dt));
@@ -176,10 +169,7 @@ pub(super) unsafe fn drift_avx2<const OWED: bool>(
         bad: if a.iter().all(|x| x.is_finite()) {
             None
         } else {
-            // (none when only a square overflowed: the speed check reports that)
-            (0..m)
-                .find(|&k| !(vc[k].is_finite() && wc[k].is_finite() && xc[k].is_finite()))
-                .map(|k| lo + k)
+            first_non_finite(&s.x[..m], &s.v[..m], &s.w[..m]).map(|k| lo + k)
         },
     };
     let rest = drift_slice::<OWED>(s.tail(m), c.tail(m), lo + m, st);
