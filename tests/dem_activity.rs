@@ -131,17 +131,34 @@ fn freezing_the_far_field_leaves_the_drag_on_a_rod_unchanged() {
 }
 
 fn threaded_run(threads: usize) -> (Vec<u64>, f64) {
+    let (bits, frozen, _) = stirred_run(threads, 0.1, 10, true);
+    (bits, frozen)
+}
+
+/// The bed with one half stirred to random velocities of up to `stir` (m/s) and a region
+/// moving through it, activity updates every `update_every` steps: the final state's bits,
+/// the largest frozen fraction and the number of rebuilds that sorted the active slots only.
+fn stirred_run(
+    threads: usize,
+    stir: f64,
+    update_every: u32,
+    partial_resort: bool,
+) -> (Vec<u64>, f64, u64) {
     let mut bed = reference_bed().unwrap();
     let mut rng = SplitMix64::new(5);
     // stir one half of the bed so that particles keep moving there while the rest freezes
     for s in bed.states.iter_mut().filter(|s| s.pos.x < 0.05) {
-        let mut v = || rng.uniform(-0.1, 0.1);
+        let mut v = || rng.uniform(-stir, stir);
         s.vel = Vector::new(v(), v(), v());
     }
     let mut cfg = bed.spec().dem_config(threads);
     cfg.dt = Some(1e-5);
-    cfg.activity = Some(quick_activity());
+    cfg.activity = Some(ActivityParams {
+        update_every_steps: update_every,
+        ..quick_activity()
+    });
     let mut w = DemWorld::new(cfg, &bed.states).unwrap();
+    w.set_partial_resort(partial_resort);
     let mut fraction = 0.0f64;
     for k in 0..600 {
         // a region moving through the bed along x
@@ -163,7 +180,7 @@ fn threaded_run(threads: usize) -> (Vec<u64>, f64) {
         })
         .map(f64::to_bits)
         .collect();
-    (bits, fraction)
+    (bits, fraction, w.partial_rebuild_count())
 }
 
 #[test]
@@ -175,4 +192,17 @@ fn one_and_two_threads_agree_bitwise_with_an_active_region() {
         "the run should freeze part of the bed ({frozen})"
     );
     assert!(a == b, "states differ between 1 and 2 threads");
+}
+
+/// A rebuild between activity changes sorts only the active slots (the frozen ones, last and
+/// in cell order, would not move): the run must give the same bits as one that sorts every
+/// slot at every rebuild, and it must have taken that shortcut (else it tests nothing).
+#[test]
+fn sorting_only_the_active_slots_changes_no_bit() {
+    // (stirred hard, so that the lists are rebuilt often between the activity updates)
+    let (a, _, partial) = stirred_run(1, 1.0, 100, true);
+    let (b, _, none) = stirred_run(1, 1.0, 100, false);
+    assert_eq!(none, 0);
+    assert!(partial > 0, "no rebuild sorted the active slots only");
+    assert!(a == b, "states differ between partial and full sorts");
 }

@@ -27,6 +27,7 @@
 //! comparison (README "Active region") measure its effect.
 
 use crate::error::{Error, Result};
+use crate::math::Vector;
 use serde::{Deserialize, Serialize};
 
 /// Thresholds of the active region.
@@ -80,5 +81,115 @@ impl ActivityParams {
             )));
         }
         Ok(())
+    }
+}
+
+/// The box around all the region boxes of an update: a particle farther than the wake
+/// distance from it (over every periodic image) is farther from each region box, so the
+/// per-box tests are skipped for it. Most of a bed is that far in a robot scene.
+pub struct RegionHull {
+    lo: Vector,
+    hi: Vector,
+    /// The period of each horizontal axis (None: walled).
+    period: [Option<f64>; 2],
+}
+
+impl RegionHull {
+    /// The hull of `regions` (None if there are none) in a container with these periods.
+    pub fn of(regions: &[(Vector, Vector)], period: [Option<f64>; 2]) -> Option<Self> {
+        let (&first, rest) = regions.split_first()?;
+        let (lo, hi) = rest.iter().fold(first, |(lo, hi), &(l, h)| {
+            (
+                Vector::new(lo.x.min(l.x), lo.y.min(l.y), lo.z.min(l.z)),
+                Vector::new(hi.x.max(h.x), hi.y.max(h.y), hi.z.max(h.z)),
+            )
+        });
+        Some(RegionHull { lo, hi, period })
+    }
+
+    /// Whether the sphere at `x` is surely farther than `reach` from every region box, over
+    /// every periodic image: its distance to the hull exceeds `reach` by 1 nm, far more than
+    /// the rounding of either computation (positions are ≲ 10 m, rounding ≲ 1e-14 m), so a
+    /// particle this test calls far is far for the exact per-box test too.
+    pub fn surely_beyond(&self, x: Vector, reach: f64) -> bool {
+        let mut d2 = 0.0;
+        for a in 0..3 {
+            let e = match self.period.get(a).copied().flatten() {
+                Some(l) if self.hi[a] - self.lo[a] < l => {
+                    // offset past the hull's low end, in [0, l): the nearest image is either
+                    // beyond the high end or before the low end
+                    let t = x[a] - self.lo[a];
+                    let t = t - l * (t / l).floor();
+                    let w = self.hi[a] - self.lo[a];
+                    if t <= w {
+                        0.0
+                    } else {
+                        (t - w).min(l - t)
+                    }
+                }
+                Some(_) => 0.0,
+                None => (self.lo[a] - x[a]).max(x[a] - self.hi[a]).max(0.0),
+            };
+            d2 += e * e;
+        }
+        let r = reach + 1e-9;
+        d2 > r * r
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The hull test agrees with the distance to the nearest box over the periodic images
+    /// wherever it calls a point far, and calls most far points far (it is a cheap pre-test,
+    /// so it must never be wrong, and it must be useful).
+    #[test]
+    fn hull_test_is_conservative_and_tight_for_one_box() {
+        let l = [0.84, 0.24];
+        let boxes = [
+            (Vector::new(0.80, 0.20, 0.05), Vector::new(0.86, 0.23, 0.08)),
+            (Vector::new(0.74, 0.18, 0.06), Vector::new(0.81, 0.21, 0.09)),
+        ];
+        let hull = RegionHull::of(&boxes, [Some(l[0]), Some(l[1])]).unwrap();
+        let reach = 0.06;
+        let exact = |x: Vector| {
+            let mut best = f64::INFINITY;
+            for kx in -2..=2 {
+                for ky in -2..=2 {
+                    let xi = x + Vector::new(kx as f64 * l[0], ky as f64 * l[1], 0.0);
+                    for &(lo, hi) in &boxes {
+                        best = best.min(crate::math::box_distance2(xi, lo, hi).sqrt());
+                    }
+                }
+            }
+            best
+        };
+        let (mut far, mut called_far) = (0, 0);
+        let mut rng = crate::medium::dem::particles::SplitMix64::new(7);
+        for _ in 0..20000 {
+            let x = Vector::new(
+                rng.uniform(0.0, l[0]),
+                rng.uniform(0.0, l[1]),
+                rng.uniform(0.0, 0.13),
+            );
+            let d = exact(x);
+            let called = hull.surely_beyond(x, reach);
+            if called {
+                called_far += 1;
+                assert!(d > reach, "{x} called far at {d} m");
+            }
+            // the hull reaches at most 0.07 m beyond the boxes, so a point farther than that
+            // beyond the reach is called far
+            if d > reach + 0.07 {
+                far += 1;
+                assert!(called, "{x} at {d} m not called far");
+            }
+        }
+        assert!(
+            far > 2000,
+            "the test boxes leave only {far} clearly far points"
+        );
+        assert!(called_far >= far);
     }
 }

@@ -28,7 +28,7 @@ pub const SLOT_MASK: u32 = ONE_SIDED - 1;
 pub const NO_SHIFT: u32 = 4;
 
 /// Uniform grid over the particles' bounding region.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct Grid {
     pub n: [usize; 3],
     pub cell: [f64; 3],

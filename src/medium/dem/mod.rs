@@ -125,6 +125,16 @@ pub struct DemWorld {
     fast: Vec<bool>,
     close_filters: u64,
     grid: Grid,
+    /// The sort key of every slot at the last list install (sorted).
+    slot_keys: Vec<u32>,
+    /// No particle froze or woke since the last list install: the frozen slots are still the
+    /// last ones, unmoved and in the cell order of `grid` (a rebuild in the same grid then
+    /// sorts only the active slots).
+    frozen_in_place: bool,
+    /// Whether rebuilds may sort the active slots only (see `rebuild`; the same results).
+    partial_resort: bool,
+    /// Rebuilds that sorted the active slots only.
+    partial_rebuilds: u64,
     cell_start: Vec<u32>,
     x_ref: Vec<Vector>,
     /// None: run serially on the caller's thread (1 thread, or too few particles to split;
@@ -240,6 +250,10 @@ impl DemWorld {
                 z0: 0.0,
                 slow: 0,
             },
+            slot_keys: Vec::new(),
+            frozen_in_place: false,
+            partial_resort: true,
+            partial_rebuilds: 0,
             cell_start: Vec::new(),
             x_ref: Vec::new(),
             pool,
@@ -284,11 +298,24 @@ impl DemWorld {
         }
         let dmax = 2.0 * self.p.radius.iter().cloned().fold(0.0, f64::max);
         let grid = Grid::new(&self.cfg.container, dmax + self.skin, &self.p.pos)?;
-        let keys = self.cell_keys(&grid);
-        let perm = grid::key_order(&grid, &keys);
-        self.p.permute(&perm);
-        let sorted: Vec<u32> = perm.iter().map(|&s| keys[s as usize]).collect();
-        self.install_lists(grid, &sorted);
+        let sorted = if self.partial_resort && self.frozen_in_place && grid == self.grid {
+            self.partial_rebuilds += 1;
+            // The frozen slots, last and in cell order since the last install, have not moved
+            // and keep their keys in this grid: the stable full sort would leave them where
+            // they are, so only the active slots are sorted and permuted (the same slots).
+            let keys = grid::sort_keys(&grid, &self.p.pos[..na], &self.p.frozen[..na]);
+            let perm = grid::key_order(&grid, &keys);
+            self.p.permute_prefix(&perm, self.pool.as_deref());
+            let mut sorted: Vec<u32> = perm.iter().map(|&s| keys[s as usize]).collect();
+            sorted.extend_from_slice(&self.slot_keys[na..]);
+            sorted
+        } else {
+            let keys = self.cell_keys(&grid);
+            let perm = grid::key_order(&grid, &keys);
+            self.p.permute_prefix(&perm, self.pool.as_deref());
+            perm.iter().map(|&s| keys[s as usize]).collect()
+        };
+        self.install_lists(grid, sorted);
         let na = self.nl.active;
         self.p.force[na..].fill(Acc::ZERO);
         self.p.torque[na..].fill(Acc::ZERO);
@@ -324,19 +351,21 @@ impl DemWorld {
 
     /// Neighbour lists, cell starts and reference positions for the particles in their current
     /// slot order (`keys` from [`cell_keys`](Self::cell_keys), sorted).
-    fn install_lists(&mut self, grid: Grid, keys: &[u32]) {
-        self.cell_start = grid::key_starts(&grid, keys);
+    fn install_lists(&mut self, grid: Grid, keys: Vec<u32>) {
+        self.cell_start = grid::key_starts(&grid, &keys);
         self.nl = NeighbourList::build(
             &grid,
             &self.cfg.container,
             &self.p.pos,
             &self.p.radius,
-            keys,
+            &keys,
             &self.cell_start,
             self.skin,
             self.pool.as_deref(),
         );
         self.grid = grid;
+        self.slot_keys = keys;
+        self.frozen_in_place = true;
         self.x_ref.clone_from(&self.p.pos);
     }
 
@@ -444,6 +473,19 @@ impl DemWorld {
             return self.compute_forces();
         }
         self.check_overlap(worst)
+    }
+
+    /// Whether a neighbour rebuild may sort and move only the active slots when no particle
+    /// froze or woke since the last one (the default; the frozen slots would stay where they
+    /// are anyway, so the results are the same bits either way: for comparisons).
+    pub fn set_partial_resort(&mut self, on: bool) {
+        self.partial_resort = on;
+    }
+
+    /// Rebuilds so far that sorted the active slots only (see
+    /// [`set_partial_resort`](Self::set_partial_resort); not kept in checkpoints).
+    pub fn partial_rebuild_count(&self) -> u64 {
+        self.partial_rebuilds
     }
 
     /// When [`drift_and_forces`](Self::drift_and_forces) fuses the drift into the force pass
@@ -614,13 +656,18 @@ impl DemWorld {
             }
         }
         let mut changed = false;
+        let c = &self.cfg.container;
+        let period = [0, 1].map(|k| c.periodic[k].then_some(c.size[k]));
+        let hull = activity::RegionHull::of(regions, period);
         for (s, wake_s) in wake.iter().enumerate() {
             let x = self.p.pos[s];
             let reach = a.wake_distance_m + self.p.radius[s];
-            let near = regions.iter().any(|&(lo, hi)| {
-                let xi = self.nearest_image(x, 0.5 * (lo + hi));
-                crate::math::box_distance2(xi, lo, hi) <= reach * reach
-            });
+            let beyond = hull.as_ref().is_none_or(|h| h.surely_beyond(x, reach));
+            let near = !beyond
+                && regions.iter().any(|&(lo, hi)| {
+                    let xi = self.nearest_image(x, 0.5 * (lo + hi));
+                    crate::math::box_distance2(xi, lo, hi) <= reach * reach
+                });
             let id = self.p.id[s] as usize;
             if self.p.frozen[s] {
                 if near || *wake_s {
@@ -642,6 +689,7 @@ impl DemWorld {
             }
         }
         if changed {
+            self.frozen_in_place = false;
             self.rebuild()?;
         }
         Ok(())
@@ -785,7 +833,7 @@ impl DemWorld {
         if keys.windows(2).any(|k| k[0] > k[1]) {
             return Err(bad("the slots are not in the neighbour grid's cell order"));
         }
-        self.install_lists(grid, &keys);
+        self.install_lists(grid, keys);
         for (s, a) in arrays.iter().enumerate() {
             self.p.pos[s] = a[0];
             self.p.vel[s] = a[1];
@@ -946,10 +994,12 @@ impl DemWorld {
     pub fn set_damping(&mut self, gamma: f64) {
         self.cfg.damping = gamma;
     }
-    /// Kinetic energy at the end of the last step (owed half kick included).
+    /// Kinetic energy at the end of the last step (owed half kick included). The frozen
+    /// slots (the last ones) are left out: they are at rest, with velocities of exactly zero
+    /// (set when they froze, never integrated since), so each would add +0.0 to the sum.
     pub fn kinetic_energy(&self) -> f64 {
         let p = &self.p;
-        (0..p.len())
+        (0..self.nl.active)
             .map(|s| {
                 let (v, w) = self.synced_velocity(s);
                 0.5 * (v.length_squared() / p.inv_mass[s] + w.length_squared() / p.inv_inertia[s])

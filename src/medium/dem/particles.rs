@@ -152,23 +152,60 @@ impl Particles {
 
     /// Reorders all slots so that new slot `k` holds old slot `perm[k]`.
     pub fn permute(&mut self, perm: &[u32]) {
-        fn apply<T: Copy>(v: &mut Vec<T>, perm: &[u32]) {
+        assert_eq!(perm.len(), self.len());
+        self.permute_prefix(perm, None);
+    }
+
+    /// Reorders the first `perm.len()` slots (a permutation of `0..perm.len()`), as
+    /// [`permute`](Self::permute) does all of them; the later slots stay where they are. With
+    /// a pool, two threads share the arrays (each array is moved as a whole by one of them,
+    /// so the result is the same).
+    pub fn permute_prefix(&mut self, perm: &[u32], pool: Option<&rayon::ThreadPool>) {
+        fn apply<T: Copy>(v: &mut [T], perm: &[u32]) {
             let out: Vec<T> = perm.iter().map(|&k| v[k as usize]).collect();
-            *v = out;
+            v[..perm.len()].copy_from_slice(&out);
         }
-        apply(&mut self.pos, perm);
-        apply(&mut self.vel, perm);
-        apply(&mut self.omega, perm);
-        apply(&mut self.force, perm);
-        apply(&mut self.torque, perm);
-        apply(&mut self.radius, perm);
-        apply(&mut self.density, perm);
-        apply(&mut self.inv_mass, perm);
-        apply(&mut self.inv_inertia, perm);
-        apply(&mut self.id, perm);
-        apply(&mut self.frozen, perm);
-        for (slot, &id) in self.id.iter().enumerate() {
-            self.slot_of[id as usize] = slot as u32;
+        let Particles {
+            pos,
+            vel,
+            omega,
+            force,
+            torque,
+            radius,
+            density,
+            inv_mass,
+            inv_inertia,
+            id,
+            slot_of,
+            frozen,
+        } = self;
+        // (the two halves move about the same number of bytes per slot: 104 and 73 + 4)
+        let mut state = move || {
+            apply(pos, perm);
+            apply(vel, perm);
+            apply(omega, perm);
+            apply(force, perm);
+        };
+        let mut rest = move || {
+            apply(torque, perm);
+            apply(radius, perm);
+            apply(density, perm);
+            apply(inv_mass, perm);
+            apply(inv_inertia, perm);
+            apply(id, perm);
+            apply(frozen, perm);
+            for (slot, &id) in id[..perm.len()].iter().enumerate() {
+                slot_of[id as usize] = slot as u32;
+            }
+        };
+        match pool {
+            Some(pool) => {
+                pool.install(|| rayon::join(state, rest));
+            }
+            None => {
+                state();
+                rest();
+            }
         }
     }
 
