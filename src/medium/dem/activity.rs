@@ -142,10 +142,11 @@ mod tests {
     use super::*;
 
     /// The hull test agrees with the distance to the nearest box over the periodic images
-    /// wherever it calls a point far, and calls most far points far (it is a cheap pre-test,
-    /// so it must never be wrong, and it must be useful).
+    /// wherever it calls a point far, and calls far every point well beyond the hull (it is a
+    /// cheap pre-test, so it must never be wrong, and it must be useful). The boxes straddle
+    /// both periodic faces, so a test that ignored the images would fail.
     #[test]
-    fn hull_test_is_conservative_and_tight_for_one_box() {
+    fn hull_test_is_conservative_and_useful() {
         let l = [0.84, 0.24];
         let boxes = [
             (Vector::new(0.80, 0.20, 0.05), Vector::new(0.86, 0.23, 0.08)),

@@ -179,7 +179,8 @@ impl Particles {
             slot_of,
             frozen,
         } = self;
-        // (the two halves move about the same number of bytes per slot: 104 and 73 + 4)
+        // (the two halves move about the same number of bytes per slot: 104, and 69 plus the
+        // ids' inverse)
         let mut state = move || {
             apply(pos, perm);
             apply(vel, perm);
