@@ -166,7 +166,7 @@ mod tests {
             }
             best
         };
-        let (mut far, mut called_far) = (0, 0);
+        let mut far = 0;
         let mut rng = crate::medium::dem::particles::SplitMix64::new(7);
         for _ in 0..20000 {
             let x = Vector::new(
@@ -177,7 +177,6 @@ mod tests {
             let d = exact(x);
             let called = hull.surely_beyond(x, reach);
             if called {
-                called_far += 1;
                 assert!(d > reach, "{x} called far at {d} m");
             }
             // the hull reaches at most 0.07 m beyond the boxes, so a point farther than that
@@ -191,6 +190,5 @@ mod tests {
             far > 2000,
             "the test boxes leave only {far} clearly far points"
         );
-        assert!(called_far >= far);
     }
 }

@@ -298,23 +298,19 @@ impl DemWorld {
         }
         let dmax = 2.0 * self.p.radius.iter().cloned().fold(0.0, f64::max);
         let grid = Grid::new(&self.cfg.container, dmax + self.skin, &self.p.pos)?;
-        let sorted = if self.partial_resort && self.frozen_in_place && grid == self.grid {
+        // The frozen slots, last and in cell order since the last install, have not moved and
+        // keep their keys in the same grid: the stable sort of every slot would leave them where
+        // they are, so then only the active slots are sorted and moved (the same slots).
+        let partial = self.partial_resort && self.frozen_in_place && grid == self.grid;
+        let m = if partial { na } else { self.p.len() };
+        let keys = grid::sort_keys(&grid, &self.p.pos[..m], &self.p.frozen[..m]);
+        let perm = grid::key_order(&grid, &keys);
+        self.p.permute_prefix(&perm, self.pool.as_deref());
+        let mut sorted: Vec<u32> = perm.iter().map(|&s| keys[s as usize]).collect();
+        if partial {
             self.partial_rebuilds += 1;
-            // The frozen slots, last and in cell order since the last install, have not moved
-            // and keep their keys in this grid: the stable full sort would leave them where
-            // they are, so only the active slots are sorted and permuted (the same slots).
-            let keys = grid::sort_keys(&grid, &self.p.pos[..na], &self.p.frozen[..na]);
-            let perm = grid::key_order(&grid, &keys);
-            self.p.permute_prefix(&perm, self.pool.as_deref());
-            let mut sorted: Vec<u32> = perm.iter().map(|&s| keys[s as usize]).collect();
-            sorted.extend_from_slice(&self.slot_keys[na..]);
-            sorted
-        } else {
-            let keys = self.cell_keys(&grid);
-            let perm = grid::key_order(&grid, &keys);
-            self.p.permute_prefix(&perm, self.pool.as_deref());
-            perm.iter().map(|&s| keys[s as usize]).collect()
-        };
+            sorted.extend_from_slice(&self.slot_keys[m..]);
+        }
         self.install_lists(grid, sorted);
         let na = self.nl.active;
         self.p.force[na..].fill(Acc::ZERO);
