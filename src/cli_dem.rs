@@ -5,7 +5,7 @@
 use crate::error::{Error, Result};
 use crate::medium::dem::bed::{build_bed, BedSpec};
 use crate::medium::dem::bench::bench_dem;
-use crate::medium::dem::Fusion;
+use crate::medium::dem::{Fusion, PairPrecision};
 use clap::Args;
 use std::io::IsTerminal;
 use std::path::PathBuf;
@@ -44,6 +44,9 @@ pub struct BenchDemArgs {
     /// them where predicted (the same results: for comparing the two in one binary).
     #[arg(long)]
     pub separate_passes: bool,
+    /// Arithmetic of the pair law: f64 (the default) or f32 (README "DEM").
+    #[arg(long, value_enum, default_value = "f64")]
+    pub precision: PairPrecision,
 }
 
 pub fn run_bed(args: &BedArgs) -> Result<()> {
@@ -95,7 +98,14 @@ pub fn run_bench(args: &BenchDemArgs) -> Result<()> {
     } else {
         Fusion::Predicted
     };
-    let r = bench_dem(args.particles, args.threads, steps, args.repeats, fusion)?;
+    let r = bench_dem(
+        args.particles,
+        args.threads,
+        steps,
+        args.repeats,
+        fusion,
+        args.precision,
+    )?;
     if args.json {
         println!("{}", serde_json::to_string_pretty(&r).unwrap_or_default());
     } else {

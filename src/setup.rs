@@ -409,6 +409,7 @@ pub fn dem_medium(scene: &LoadedScene, bed: &Bed, robot: &RobotBody) -> Result<D
         threads,
         active_region,
         verlet_skin,
+        pair_precision,
         ..
     } = &scene.scene.medium
     else {
@@ -418,6 +419,7 @@ pub fn dem_medium(scene: &LoadedScene, bed: &Bed, robot: &RobotBody) -> Result<D
     let mut cfg = bed.spec().dem_config(*threads);
     cfg.contact.mu_bp = *mu_body_particle;
     cfg.skin = *verlet_skin;
+    cfg.pair_precision = *pair_precision;
     cfg.gravity = -s.gravity_m_s2[2];
     cfg.dt = Some(s.time.dt_s);
     let mut links = Vec::new();

@@ -3,10 +3,12 @@
 //! (shared/peers/contact_physics.py; physics.md §2 lists e ≈ 0.89 and t_c ≈ 792 µs at 0.1 m/s).
 //! Tolerance 1 %: the DEM runs at the default dt (t_c(1 m/s)/50 ≈ 1e-5 s), so a collision spans
 //! 50–80 steps; velocity Verlet's O(dt²) error there is ~0.1 %, and the contact start/end are
-//! found by linear interpolation of the overlap between steps.
+//! found by linear interpolation of the overlap between steps. The same bound holds for the f32
+//! pair law (`medium.pair_precision = "f32"`): its relative error per force, ≈ 1e-6
+//! (forces::tests), is far below velocity Verlet's.
 
 use sandswim::math::Vector;
-use sandswim::medium::dem::{Container, DemConfig, DemWorld, ParticleState};
+use sandswim::medium::dem::{Container, DemConfig, DemWorld, PairPrecision, ParticleState};
 use std::f64::consts::PI;
 
 const D: f64 = 0.006;
@@ -42,8 +44,8 @@ fn reference(v0: f64) -> (f64, f64) {
     }
 }
 
-/// Restitution and contact duration from the DEM.
-fn dem(v0: f64) -> (f64, f64) {
+/// Restitution and contact duration from the DEM, the pair law in `precision`.
+fn dem(v0: f64, precision: PairPrecision) -> (f64, f64) {
     let r = D / 2.0;
     let z = 0.05;
     let x0 = 0.05;
@@ -60,6 +62,7 @@ fn dem(v0: f64) -> (f64, f64) {
         periodic: [false, false],
     });
     cfg.gravity = 0.0;
+    cfg.pair_precision = precision;
     let states = [s(x0, 0.5 * v0), s(x0 + D + gap, -0.5 * v0)];
     let mut w = DemWorld::new(cfg, &states).unwrap();
     let dt = w.dt();
@@ -81,10 +84,10 @@ fn dem(v0: f64) -> (f64, f64) {
     (e, t_out.unwrap() - t_in.unwrap())
 }
 
-fn check(v0: f64) {
+fn check(v0: f64, precision: PairPrecision) {
     let (e_ref, tc_ref) = reference(v0);
-    let (e, tc) = dem(v0);
-    eprintln!("v0 = {v0}: e = {e:.5} (ref {e_ref:.5}), t_c = {tc:.4e} s (ref {tc_ref:.4e} s)");
+    let (e, tc) = dem(v0, precision);
+    eprintln!("{precision:?}, v0 = {v0}: e = {e:.5} (ref {e_ref:.5}), t_c = {tc:.4e} s (ref {tc_ref:.4e} s)");
     assert!((e / e_ref - 1.0).abs() < 0.01, "restitution {e} vs {e_ref}");
     assert!(
         (tc / tc_ref - 1.0).abs() < 0.01,
@@ -109,10 +112,16 @@ fn reference_ode_reproduces_physics_md_numbers() {
 
 #[test]
 fn head_on_collision_at_0_1_m_s_matches_the_ode_within_1_percent() {
-    check(0.1);
+    check(0.1, PairPrecision::F64);
 }
 
 #[test]
 fn head_on_collision_at_1_m_s_matches_the_ode_within_1_percent() {
-    check(1.0);
+    check(1.0, PairPrecision::F64);
+}
+
+#[test]
+fn f32_pair_law_collisions_match_the_ode_within_1_percent() {
+    check(0.1, PairPrecision::F32);
+    check(1.0, PairPrecision::F32);
 }

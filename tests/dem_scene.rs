@@ -44,6 +44,17 @@ fn dem_fields_are_validated_by_name() {
             "{e}"
         );
     }
+    for bad in ["\"f16\"", "64", "\"F32 \""] {
+        let e = error(&format!("bed = \"a.bed\"\npair_precision = {bad}"));
+        assert!(
+            e.contains("pair_precision") && e.contains("f64") && e.contains("f32"),
+            "{e}"
+        );
+    }
+    for good in ["f64", "f32"] {
+        let text = scene(&format!("bed = \"a.bed\"\npair_precision = \"{good}\""));
+        LoadedScene::from_str(&text, "t", None, &[]).expect(good);
+    }
     let ok = LoadedScene::from_str(&scene("bed = \"a.bed\""), "t", None, &[]).unwrap();
     assert_eq!(ok.scene.medium.kind(), "dem");
     // a missing bed file is an error of setup, naming the file

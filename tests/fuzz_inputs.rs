@@ -335,6 +335,7 @@ const KEYS: &[&str] = &[
     "medium.bed_replicate",
     "medium.threads",
     "medium.verlet_skin",
+    "medium.pair_precision",
     "medium.burial_depth_m",
     "medium.mu_body_particle",
     "time.duration_s",

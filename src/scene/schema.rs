@@ -267,6 +267,10 @@ pub enum MediumSection {
         /// (so the last bits). Default 0.1 (LAMMPS's bench value).
         #[serde(default = "default_verlet_skin")]
         verlet_skin: f64,
+        /// Arithmetic of the grain–grain law: "f64" (default) or "f32" (relative quantities
+        /// formed in f64, the law in f32, eight pairs per AVX2 instruction; README "DEM").
+        #[serde(default, deserialize_with = "pair_precision")]
+        pair_precision: crate::medium::dem::PairPrecision,
         /// The active region: particles far from the robot and at rest are frozen (README
         /// "Active region"). Absent = off; `{}` = on with the defaults.
         #[serde(default)]
@@ -360,6 +364,22 @@ fn one_thread() -> usize {
 fn default_burial() -> f64 {
     0.05
 }
+/// `medium.pair_precision`, with the field named in the error (inside the internally tagged
+/// medium section serde's own message would name neither the field nor its line).
+fn pair_precision<'de, D: serde::Deserializer<'de>>(
+    d: D,
+) -> Result<crate::medium::dem::PairPrecision, D::Error> {
+    use crate::medium::dem::PairPrecision;
+    let v = toml::Value::deserialize(d)?;
+    match v.as_str() {
+        Some("f64") => Ok(PairPrecision::F64),
+        Some("f32") => Ok(PairPrecision::F32),
+        _ => Err(serde::de::Error::custom(format!(
+            "medium.pair_precision = {v}: must be \"f64\" or \"f32\""
+        ))),
+    }
+}
+
 fn default_verlet_skin() -> f64 {
     crate::medium::dem::DEFAULT_SKIN
 }

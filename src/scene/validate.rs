@@ -194,6 +194,7 @@ pub fn validate(scene: &Scene, source: &str) -> Result<()> {
             burial_depth_m,
             verlet_skin,
             active_region,
+            pair_precision: _,
         } => {
             if let Some(ar) = active_region {
                 // grain size is not known before the bed is read: check with a nominal one

@@ -136,6 +136,7 @@ impl BedSpec {
             dt: self.dt,
             skin: super::DEFAULT_SKIN,
             close_gap: super::close_list::GAP_OF_SKIN,
+            pair_precision: super::PairPrecision::F64,
             threads,
             watchdog: WatchdogParams::default(),
             damping: 0.0,

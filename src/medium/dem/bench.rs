@@ -5,7 +5,7 @@
 
 use super::bed::Bed;
 use super::lammps::read_lammps_bytes;
-use super::Fusion;
+use super::{DemWorld, Fusion, PairPrecision};
 use crate::error::Result;
 use std::time::Instant;
 
@@ -15,6 +15,8 @@ const BED_GZ: &[u8] = include_bytes!("../../../tests/fixtures/bed_plastic6mm.dat
 pub struct BenchReport {
     pub particles: usize,
     pub threads: usize,
+    /// The pair law's arithmetic.
+    pub precision: PairPrecision,
     /// Timed steps per segment.
     pub steps: usize,
     /// Wall time of all segments.
@@ -43,13 +45,17 @@ impl std::fmt::Display for BenchReport {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         write!(
             f,
-            "DEM bench: {} particles, {} threads, {} × {} steps in {:.3} s\n\
+            "DEM bench: {} particles, {} threads, {} pair law, {} × {} steps in {:.3} s\n\
              particle-steps/s {:.4e}{}\nbytes/particle {:.0}\nwall s per simulated s {:.1}\n\
              neighbour rebuilds {}, mean list length {:.1}\n\
              close-list filters {}, mean close-list length {:.1}\n\
              steps with the drift fused into the force pass {} ({} redone)",
             self.particles,
             self.threads,
+            match self.precision {
+                PairPrecision::F64 => "f64",
+                PairPrecision::F32 => "f32",
+            },
             self.segment_rates.len(),
             self.steps,
             self.wall_s,
@@ -96,18 +102,23 @@ pub fn factors(n: usize, base: usize) -> (usize, usize) {
 }
 
 /// `repeats` timed segments of `steps` steps each on the settled bed, after 50 warm-up steps,
-/// with the drift fused into the force pass as `fusion` says (the same results either way).
+/// with the drift fused into the force pass as `fusion` says (the same results either way)
+/// and the pair law in `precision`.
 pub fn bench_dem(
     particles: usize,
     threads: usize,
     steps: usize,
     repeats: usize,
     fusion: Fusion,
+    precision: PairPrecision,
 ) -> Result<BenchReport> {
     let base = reference_bed()?;
     let (rx, ry) = factors(particles, base.states.len());
     let bed = base.replicate(rx, ry)?;
-    let mut w = bed.world(threads.max(1), Some(1e-5))?;
+    let mut cfg = bed.spec().dem_config(threads.max(1));
+    cfg.dt = Some(1e-5);
+    cfg.pair_precision = precision;
+    let mut w = DemWorld::new(cfg, &bed.states)?;
     w.set_fusion(fusion);
     w.run(50)?; // warm-up: caches, first rebuilds
     let (r0, f0) = (w.rebuild_count(), w.close_filter_count());
@@ -127,6 +138,7 @@ pub fn bench_dem(
     Ok(BenchReport {
         particles: n,
         threads,
+        precision,
         steps,
         wall_s: wall,
         particle_steps_per_s: median,

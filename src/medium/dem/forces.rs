@@ -39,6 +39,33 @@ pub struct OverlapMax {
     pub slot: usize,
 }
 
+/// The arithmetic of the particle–particle law.
+///
+/// `F64` is the reference. `F32` forms the relative position, the relative velocity and
+/// R² − d² in f64 (never an absolute position in f32) and evaluates the law on them in f32,
+/// eight pairs per AVX2 instruction instead of four; δ = (R² − d²)/(R + d) keeps its relative
+/// precision (≈ 1e-7) however small the overlap, where R − d in f32 would not. The forces and
+/// torques go back to f64 before they are summed, and the reaction on `j` is the exact
+/// negative of the force on `i`, so momentum balances as in f64. Walls and the coupling stay
+/// f64.
+#[derive(
+    Clone,
+    Copy,
+    Debug,
+    Default,
+    PartialEq,
+    Eq,
+    serde::Serialize,
+    serde::Deserialize,
+    clap::ValueEnum,
+)]
+#[serde(rename_all = "lowercase")]
+pub enum PairPrecision {
+    #[default]
+    F64,
+    F32,
+}
+
 /// Inputs of the force loop that are not particle arrays.
 pub struct ForceCtx<'a> {
     pub container: &'a Container,
@@ -50,6 +77,8 @@ pub struct ForceCtx<'a> {
     pub damping: f64,
     /// 1 / smallest particle radius.
     pub inv_r_min: f64,
+    /// The pair law's arithmetic (the kernels [`kernel`] picks).
+    pub precision: PairPrecision,
 }
 
 /// Particle arrays the pair kernel reads, as raw pointers: in the fused drift and force pass
@@ -176,7 +205,7 @@ pub fn compute(
     pool: Option<&rayon::ThreadPool>,
     added: bool,
 ) -> OverlapMax {
-    compute_with(kernel(), p, nl, ctx, pool, added)
+    compute_with(kernel(ctx.precision), p, nl, ctx, pool, added)
 }
 
 /// [`compute`] with a given build of the kernels.
@@ -242,7 +271,7 @@ pub fn compute_fused(
         unsafe { drift.drift(lo, hi, st) }
     };
     strip_passes(
-        kernel(),
+        kernel(ctx.precision),
         inp,
         out,
         nl,
@@ -337,55 +366,61 @@ pub struct Kernels {
     pub far: FarKernel,
 }
 
-/// The kernels for this CPU. Both builds execute the same IEEE operations in the same order
-/// (no fused multiply-add: Rust never contracts), so results are bitwise identical.
-pub fn kernel() -> Kernels {
+/// The kernels for this CPU and precision. For either precision both builds execute the same
+/// IEEE operations in the same order (no fused multiply-add: Rust never contracts), so
+/// results are bitwise identical.
+pub fn kernel(precision: PairPrecision) -> Kernels {
     #[cfg(target_arch = "x86_64")]
     {
+        use super::forces_avx2::{far_pairs_avx2, strip_avx2};
         if std::arch::is_x86_feature_detected!("avx2") {
-            return Kernels {
-                strip: |lo, hi, inp, nl, c, out| {
-                    // SAFETY: AVX2 support was checked at run time just above; the caller
-                    // keeps the slot-range promise of `Kernel`.
-                    unsafe { super::forces_avx2::strip_avx2(lo, hi, inp, nl, c, out) }
+            // SAFETY (each closure): AVX2 support was checked at run time just above; the
+            // caller keeps the slot-range promise of `Kernel` / `FarKernel`.
+            return match precision {
+                PairPrecision::F64 => Kernels {
+                    strip: |lo, hi, inp, nl, c, out| unsafe {
+                        strip_avx2::<false>(lo, hi, inp, nl, c, out)
+                    },
+                    far: |inp, nl, c, out| unsafe { far_pairs_avx2::<false>(inp, nl, c, out) },
                 },
-                far: |inp, nl, c, out| {
-                    // SAFETY: as above; the caller keeps the promise of `FarKernel`.
-                    unsafe { super::forces_avx2::far_pairs_avx2(inp, nl, c, out) }
+                PairPrecision::F32 => Kernels {
+                    strip: |lo, hi, inp, nl, c, out| unsafe {
+                        strip_avx2::<true>(lo, hi, inp, nl, c, out)
+                    },
+                    far: |inp, nl, c, out| unsafe { far_pairs_avx2::<true>(inp, nl, c, out) },
                 },
             };
         }
     }
-    portable_kernel()
+    portable_kernel(precision)
 }
 
 /// The portable build of the kernels.
-pub fn portable_kernel() -> Kernels {
-    Kernels {
-        strip: strip_portable,
-        far: far_pairs,
+pub fn portable_kernel(precision: PairPrecision) -> Kernels {
+    match precision {
+        PairPrecision::F64 => Kernels {
+            strip: strip_body::<false>,
+            far: far_pairs::<false>,
+        },
+        PairPrecision::F32 => Kernels {
+            strip: strip_body::<true>,
+            far: far_pairs::<true>,
+        },
     }
 }
 
-unsafe fn strip_portable(
-    lo: usize,
-    hi: usize,
-    inp: PairInput,
-    nl: &NeighbourList,
-    ctx: &ForceCtx,
-    out: Out,
-) -> (f64, usize) {
-    strip_body(lo, hi, inp, nl, ctx, out)
+/// What the law gives for one pair: the force `f` on the first partner `i` (the second gets
+/// −f), the torques on `i` and `j`, and the signed overlap δ.
+struct PairOut {
+    f: Vector,
+    ti: Vector,
+    tj: Vector,
+    delta: f64,
 }
 
-/// The law for one pair: `[Fx, Fy, Fz, cx, cy, cz, h]` with F the force on the first partner
-/// `i` (the second gets −F), `c = n × F` (n from j towards i) and `h = δ⁺/2`; the torques are
-/// `−(r_i − h)·c` on i and `−(r_j − h)·c` on j (lever arms to the middle of the overlap lens).
-/// Also returns the signed overlap δ. Branch-free: a listed pair that does not touch (δ < 0)
-/// gives Fn = 0 and hence exactly zero force and `c`.
-#[inline(always)]
-#[allow(clippy::too_many_arguments)]
-fn pair_law(
+/// The inputs of the law for one pair: `d` = x_i − x_j (image shift applied), the
+/// velocities, spins and radii.
+struct PairIn {
     d: [f64; 3],
     vi: [f64; 3],
     vj: [f64; 3],
@@ -393,50 +428,65 @@ fn pair_law(
     wj: [f64; 3],
     ri: f64,
     rj: f64,
-    pp: &PairParams,
-    xg: f64,
-) -> ([f64; 7], f64) {
-    let (dx, dy, dz) = (d[0], d[1], d[2]);
-    let dist = (dx * dx + dy * dy + dz * dz).sqrt();
-    let inv = 1.0 / dist;
-    let (nx, ny, nz) = (dx * inv, dy * inv, dz * inv); // from j towards i
-    let delta = ri + rj - dist;
-    let dp = fmax(delta, 0.0);
-    let h = 0.5 * dp;
-    let ai = ri - h;
-    let aj = rj - h;
-    // contact-point velocity of i minus that of j: vi − vj − (ai ωi + aj ωj) × n
-    let sx = ai * wi[0] + aj * wj[0];
-    let sy = ai * wi[1] + aj * wj[1];
-    let sz = ai * wi[2] + aj * wj[2];
-    let vx = vi[0] - vj[0] - (sy * nz - sz * ny);
-    let vy = vi[1] - vj[1] - (sz * nx - sx * nz);
-    let vz = vi[2] - vj[2] - (sx * ny - sy * nx);
-    let vn = vx * nx + vy * ny + vz * nz;
-    let (tx, ty, tz) = (vx - vn * nx, vy - vn * ny, vz - vn * nz);
-    let vt2 = tx * tx + ty * ty + tz * tz;
-    let sq = dp.sqrt();
-    let fnm = fmax(sq * (pp.k * dp - pp.gn * vn), 0.0);
-    let c = fmin(pp.mu * fnm / fmax(vt2.sqrt(), pp.v_reg), xg * sq);
-    let (fx, fy, fz) = (-c * tx, -c * ty, -c * tz);
-    (
-        [
-            fnm * nx + fx,
-            fnm * ny + fy,
-            fnm * nz + fz,
-            ny * fz - nz * fy,
-            nz * fx - nx * fz,
-            nx * fy - ny * fx,
-            h,
-        ],
-        delta,
-    )
+}
+
+/// The float type the law runs in: f64 (the reference) or f32 ([`PairPrecision::F32`]).
+trait Real:
+    Copy
+    + std::ops::Add<Output = Self>
+    + std::ops::Sub<Output = Self>
+    + std::ops::Mul<Output = Self>
+    + std::ops::Div<Output = Self>
+    + std::ops::Neg<Output = Self>
+    + PartialOrd
+{
+    const ZERO: Self;
+    const HALF: Self;
+    fn of(x: f64) -> Self;
+    fn to_f64(self) -> f64;
+    fn sqrt(self) -> Self;
+}
+
+impl Real for f64 {
+    const ZERO: Self = 0.0;
+    const HALF: Self = 0.5;
+    #[inline(always)]
+    fn of(x: f64) -> Self {
+        x
+    }
+    #[inline(always)]
+    fn to_f64(self) -> f64 {
+        self
+    }
+    #[inline(always)]
+    fn sqrt(self) -> Self {
+        f64::sqrt(self)
+    }
+}
+
+impl Real for f32 {
+    const ZERO: Self = 0.0;
+    const HALF: Self = 0.5;
+    /// Rounded to nearest, as `_mm256_cvtpd_ps`.
+    #[inline(always)]
+    fn of(x: f64) -> Self {
+        x as f32
+    }
+    #[inline(always)]
+    fn to_f64(self) -> f64 {
+        self as f64
+    }
+    #[inline(always)]
+    fn sqrt(self) -> Self {
+        f32::sqrt(self)
+    }
 }
 
 /// max/min as one vector instruction (`f64::max` also handles NaN, which costs a compare and a
-/// blend per call; a NaN state is caught by the integrator's finiteness check anyway).
+/// blend per call; a NaN state is caught by the integrator's finiteness check anyway):
+/// exactly `max_pd`/`min_pd` (and `_ps`).
 #[inline(always)]
-fn fmax(a: f64, b: f64) -> f64 {
+fn fmax<T: Real>(a: T, b: T) -> T {
     if a > b {
         a
     } else {
@@ -445,12 +495,95 @@ fn fmax(a: f64, b: f64) -> f64 {
 }
 
 #[inline(always)]
-fn fmin(a: f64, b: f64) -> f64 {
+fn fmin<T: Real>(a: T, b: T) -> T {
     if a < b {
         a
     } else {
         b
     }
+}
+
+/// The law for one pair in `T`, on the relative quantities in `T`: `d` = x_i − x_j, `v0` =
+/// v_i − v_j, the spins and radii, and the overlap as `delta(dist)`. With `c = n × f` (n from
+/// j towards i) and `h = δ⁺/2`, the torques are `−(r_i − h)·c` on i and `−(r_j − h)·c` on j
+/// (lever arms to the middle of the overlap lens). Branch-free: a listed pair that does not
+/// touch (δ < 0) gives Fn = 0 and hence exactly zero force and torques. The AVX2 kernels run
+/// these operations in this order on four f64 or eight f32 lanes.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn law_in<T: Real>(
+    [dx, dy, dz]: [T; 3],
+    [v0x, v0y, v0z]: [T; 3],
+    wi: [T; 3],
+    wj: [T; 3],
+    ri: T,
+    rj: T,
+    delta: impl Fn(T) -> T,
+    pp: &PairParams,
+    xg: T,
+) -> PairOut {
+    let (k, gn, mu, v_reg) = (T::of(pp.k), T::of(pp.gn), T::of(pp.mu), T::of(pp.v_reg));
+    let dist = (dx * dx + dy * dy + dz * dz).sqrt();
+    let inv = T::of(1.0) / dist;
+    let (nx, ny, nz) = (dx * inv, dy * inv, dz * inv); // from j towards i
+    let delta = delta(dist);
+    let dp = fmax(delta, T::ZERO);
+    let h = T::HALF * dp;
+    let ai = ri - h;
+    let aj = rj - h;
+    // contact-point velocity of i minus that of j: vi − vj − (ai ωi + aj ωj) × n
+    let sx = ai * wi[0] + aj * wj[0];
+    let sy = ai * wi[1] + aj * wj[1];
+    let sz = ai * wi[2] + aj * wj[2];
+    let vx = v0x - (sy * nz - sz * ny);
+    let vy = v0y - (sz * nx - sx * nz);
+    let vz = v0z - (sx * ny - sy * nx);
+    let vn = vx * nx + vy * ny + vz * nz;
+    let (tx, ty, tz) = (vx - vn * nx, vy - vn * ny, vz - vn * nz);
+    let vt2 = tx * tx + ty * ty + tz * tz;
+    let sq = dp.sqrt();
+    let fnm = fmax(sq * (k * dp - gn * vn), T::ZERO);
+    let c = fmin(mu * fnm / fmax(vt2.sqrt(), v_reg), xg * sq);
+    let (fx, fy, fz) = (-c * tx, -c * ty, -c * tz);
+    let (cx, cy, cz) = (ny * fz - nz * fy, nz * fx - nx * fz, nx * fy - ny * fx);
+    let v = |x: T, y: T, z: T| Vector::new(x.to_f64(), y.to_f64(), z.to_f64());
+    let (mai, maj) = (-ai, -aj);
+    PairOut {
+        f: v(fnm * nx + fx, fnm * ny + fy, fnm * nz + fz),
+        ti: v(mai * cx, mai * cy, mai * cz),
+        tj: v(maj * cx, maj * cy, maj * cz),
+        delta: delta.to_f64(),
+    }
+}
+
+/// The law for one pair in f64: δ = r_i + r_j − d.
+#[inline(always)]
+fn pair_law(q: &PairIn, pp: &PairParams, xg: f64) -> PairOut {
+    let v0 = [0, 1, 2].map(|c| q.vi[c] - q.vj[c]);
+    let (ri, rj) = (q.ri, q.rj);
+    let delta = |dist| ri + rj - dist;
+    law_in(q.d, v0, q.wi, q.wj, ri, rj, delta, pp, xg)
+}
+
+/// The law for one pair in f32 ([`PairPrecision::F32`]): d, R² − d² and v_i − v_j formed in
+/// f64 and rounded, the rest in f32, δ = (R² − d²)/(R + d) (the AVX2 f32 kernel's order).
+#[inline(always)]
+fn pair_law_f32(q: &PairIn, pp: &PairParams, xg: f64) -> PairOut {
+    let d = q.d;
+    let rr = q.ri + q.rj;
+    let qd = f32::of(rr * rr - (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]));
+    let v0 = [0, 1, 2].map(|c| f32::of(q.vi[c] - q.vj[c]));
+    let (ri, rj) = (f32::of(q.ri), f32::of(q.rj));
+    let delta = |dist| qd / ((ri + rj) + dist);
+    let f = |v: [f64; 3]| v.map(f32::of);
+    law_in(f(d), v0, f(q.wi), f(q.wj), ri, rj, delta, pp, xg_f32(xg))
+}
+
+/// The friction cap slope in f32: [`ramp_slope`]'s "no cap" (f64::MAX) would round to ∞,
+/// and ∞·0 is NaN for a pair that does not touch.
+#[inline(always)]
+pub(super) fn xg_f32(xg: f64) -> f32 {
+    xg.min(f32::MAX as f64) as f32
 }
 
 /// Friction cap slope of the `linear_nohistory` ramp (∞ = pure regularised Coulomb).
@@ -472,8 +605,7 @@ fn arr(v: Vector) -> [f64; 3] {
 /// end pair slot 0 with itself through the far-away shift and contribute exact zeros), each
 /// pair's force added to `i` and — unless the entry is one-sided — its reaction subtracted
 /// from `j`, lane by lane; then walls and damping of each `i` in slot order.
-#[inline(always)]
-unsafe fn strip_body(
+unsafe fn strip_body<const F32: bool>(
     lo: usize,
     hi: usize,
     inp: PairInput,
@@ -512,34 +644,28 @@ unsafe fn strip_body(
             std::array::from_fn(|c| std::array::from_fn(|l| v[l][c]))
         };
         let (vi, vj, wi, wj) = (lanes(&vvi), lanes(&vvj), lanes(&wwi), lanes(&wwj));
-        let mut res = [[0.0f64; 7]; W];
-        let mut delta = [0.0f64; W];
-        for l in 0..W {
-            let (r, dl) = pair_law(
-                [d[0][l], d[1][l], d[2][l]],
-                [vi[0][l], vi[1][l], vi[2][l]],
-                [vj[0][l], vj[1][l], vj[2][l]],
-                [wi[0][l], wi[1][l], wi[2][l]],
-                [wj[0][l], wj[1][l], wj[2][l]],
-                ri[l],
-                rj[l],
-                &ctx.pp,
-                xg,
-            );
-            res[l] = r;
-            delta[l] = dl;
-        }
+        let law = if F32 { pair_law_f32 } else { pair_law };
+        let res: [PairOut; W] = std::array::from_fn(|l| {
+            let lane = |v: &[[f64; W]; 3]| [v[0][l], v[1][l], v[2][l]];
+            let q = PairIn {
+                d: lane(&d),
+                vi: lane(&vi),
+                vj: lane(&vj),
+                wi: lane(&wi),
+                wj: lane(&wj),
+                ri: ri[l],
+                rj: rj[l],
+            };
+            law(&q, &ctx.pp, xg)
+        });
         for l in 0..ec.len() {
             let q = &res[l];
-            let (il, jl) = (i[l], j[l]);
-            let f = Vector::new(q[0], q[1], q[2]);
-            let c = Vector::new(q[3], q[4], q[5]);
-            out.add(il, f, -(inp.radius(il) - q[6]) * c);
+            out.add(i[l], q.f, q.ti);
             if e4[l] & ONE_SIDED == 0 {
-                out.add(jl, -f, -(inp.radius(jl) - q[6]) * c);
+                out.add(j[l], -q.f, q.tj);
             }
-            if delta[l] > worst.0 {
-                worst = (delta[l], il);
+            if q.delta > worst.0 {
+                worst = (q.delta, i[l]);
             }
         }
     }
@@ -594,30 +720,36 @@ pub(super) unsafe fn wall_and_damping(
 ///
 /// # Safety
 /// No other thread may touch the force/torque arrays meanwhile.
-unsafe fn far_pairs(inp: PairInput, nl: &NeighbourList, ctx: &ForceCtx, out: Out) -> (f64, usize) {
+unsafe fn far_pairs<const F32: bool>(
+    inp: PairInput,
+    nl: &NeighbourList,
+    ctx: &ForceCtx,
+    out: Out,
+) -> (f64, usize) {
     let pp = &ctx.pp;
     let xg = ramp_slope(pp);
+    let law = if F32 { pair_law_f32 } else { pair_law };
     let mut worst = (f64::NEG_INFINITY, 0usize);
     for (&i, &e) in nl.far_i.iter().zip(&nl.far_e) {
         let (i, j) = (i as usize, (e & SLOT_MASK) as usize);
         let sh = ctx.shifts[(e >> SLOT_BITS) as usize];
-        let (q, delta) = pair_law(
-            arr(inp.pos(i) - sh - inp.pos(j)),
-            arr(inp.vel(i)),
-            arr(inp.vel(j)),
-            arr(inp.omega(i)),
-            arr(inp.omega(j)),
-            inp.radius(i),
-            inp.radius(j),
+        let q = law(
+            &PairIn {
+                d: arr(inp.pos(i) - sh - inp.pos(j)),
+                vi: arr(inp.vel(i)),
+                vj: arr(inp.vel(j)),
+                wi: arr(inp.omega(i)),
+                wj: arr(inp.omega(j)),
+                ri: inp.radius(i),
+                rj: inp.radius(j),
+            },
             pp,
             xg,
         );
-        let f = Vector::new(q[0], q[1], q[2]);
-        let c = Vector::new(q[3], q[4], q[5]);
-        out.add(i, f, -(inp.radius(i) - q[6]) * c);
-        out.add(j, -f, -(inp.radius(j) - q[6]) * c);
-        if delta > worst.0 {
-            worst = (delta, i);
+        out.add(i, q.f, q.ti);
+        out.add(j, -q.f, q.tj);
+        if q.delta > worst.0 {
+            worst = (q.delta, i);
         }
     }
     worst
@@ -642,56 +774,115 @@ mod tests {
     use super::*;
     use crate::medium::dem::bench::reference_bed;
 
-    /// The AVX2 build of the kernel must agree bitwise with the portable one, so results do
-    /// not depend on the CPU either.
-    #[test]
-    fn dispatched_kernel_matches_portable_kernel_bitwise() {
+    /// The reference bed with every grain moving and spinning a little (so friction and the
+    /// spin terms are exercised), and its world.
+    fn stirred_reference() -> crate::medium::dem::DemWorld {
         let bed = reference_bed().unwrap();
         let mut states = bed.states.clone();
         for (k, s) in states.iter_mut().enumerate() {
             s.vel = Vector::new(1e-3 * (k % 7) as f64, -2e-3 * (k % 3) as f64, 1e-3);
             s.omega = Vector::new(0.1, -0.2 * (k % 5) as f64, 0.05);
         }
-        let w = crate::medium::dem::DemWorld::new(bed.spec().dem_config(1), &states).unwrap();
-        let cfg = w.config();
-        let ctx = crate::medium::dem::ctx_of(cfg, 0.003);
+        crate::medium::dem::DemWorld::new(bed.spec().dem_config(1), &states).unwrap()
+    }
+
+    fn bits(v: &[Acc]) -> Vec<u64> {
+        v.iter()
+            .flat_map(|x| [x.x, x.y, x.z])
+            .map(f64::to_bits)
+            .collect()
+    }
+
+    /// The AVX2 build of the kernel must agree bitwise with the portable one, in either
+    /// precision, so results do not depend on the CPU either.
+    #[test]
+    fn dispatched_kernel_matches_portable_kernel_bitwise() {
+        let w = stirred_reference();
         let nl = w.force_list();
         assert!(nl.strip_count() > 4, "{} strips", nl.strip_count());
         assert!(!nl.far_e.is_empty(), "periodic bed has wrapping pairs");
-        let mut a = w.particles().clone();
-        let mut b = a.clone();
-        let wa = compute_with(kernel(), &mut a, nl, &ctx, None, false);
-        let wb = compute_with(portable_kernel(), &mut b, nl, &ctx, None, false);
-        assert_eq!(wa.ratio.to_bits(), wb.ratio.to_bits());
-        assert_eq!(wa.slot, wb.slot);
-        let bits = |v: &[Acc]| -> Vec<u64> {
-            v.iter()
-                .flat_map(|x| [x.x, x.y, x.z])
-                .map(f64::to_bits)
-                .collect()
-        };
-        assert_eq!(bits(&a.force), bits(&b.force));
-        assert_eq!(bits(&a.torque), bits(&b.torque));
-        assert!(a.force.iter().filter(|f| f.vec().length() > 0.0).count() > a.len() / 2);
+        for precision in [PairPrecision::F64, PairPrecision::F32] {
+            let mut ctx = crate::medium::dem::ctx_of(w.config(), 0.003);
+            ctx.precision = precision;
+            let mut a = w.particles().clone();
+            let mut b = a.clone();
+            let wa = compute_with(kernel(precision), &mut a, nl, &ctx, None, false);
+            let wb = compute_with(portable_kernel(precision), &mut b, nl, &ctx, None, false);
+            assert_eq!(wa.ratio.to_bits(), wb.ratio.to_bits(), "{precision:?}");
+            assert_eq!(wa.slot, wb.slot, "{precision:?}");
+            assert_eq!(bits(&a.force), bits(&b.force), "{precision:?}");
+            assert_eq!(bits(&a.torque), bits(&b.torque), "{precision:?}");
+            assert!(a.force.iter().filter(|f| f.vec().length() > 0.0).count() > a.len() / 2);
+        }
+    }
+
+    /// The f32 law gives the f64 law's force and torques to within f32 rounding, pair by
+    /// pair over the stirred bed's close list: for every touching pair |f₃₂ − f₆₄| ≤ 1e-5 |f₆₄|
+    /// and |τ₃₂ − τ₆₄| ≤ 1e-5 r |f₆₄| (the torque against the largest a pair's force can
+    /// exert: the torque is the friction part alone, so relative to itself its error grows
+    /// without bound as the slip vanishes). Why 1e-5: δ = (R² − d²)/(R + d) keeps a relative
+    /// error ≈ 1e-7 however small the overlap, and the normal, √δ and the friction add a few
+    /// f32 ulps (6e-8 each), so a correct f32 law stays near 1e-6; a law that formed
+    /// δ = R − d in f32 (an absolute error ≈ 4e-10 m, against the smallest overlaps of this
+    /// bed) fails it: 1.3e-2, tried.
+    #[test]
+    fn f32_law_agrees_with_f64_law_pair_by_pair() {
+        let w = stirred_reference();
+        let ctx = crate::medium::dem::ctx_of(w.config(), 0.003);
+        let (p, nl) = (w.particles(), w.force_list());
+        let xg = ramp_slope(&ctx.pp);
+        let (mut touching, mut worst_f, mut worst_t) = (0, 0.0f64, 0.0f64);
+        for (&i, &e) in nl.pair_i.iter().zip(&nl.entries) {
+            let (i, j) = (i as usize, (e & SLOT_MASK) as usize);
+            let sh = ctx.shifts[(e >> SLOT_BITS) as usize];
+            let q = PairIn {
+                d: arr(p.pos[i] - sh - p.pos[j]),
+                vi: arr(p.vel[i]),
+                vj: arr(p.vel[j]),
+                wi: arr(p.omega[i]),
+                wj: arr(p.omega[j]),
+                ri: p.radius[i],
+                rj: p.radius[j],
+            };
+            let (a, b) = (pair_law(&q, &ctx.pp, xg), pair_law_f32(&q, &ctx.pp, xg));
+            if a.delta <= 0.0 {
+                assert_eq!(b.f, Vector::ZERO, "a pair that does not touch has no force");
+                continue;
+            }
+            touching += 1;
+            let rel = |x: Vector, y: Vector| (x - y).length() / y.length();
+            worst_f = worst_f.max(rel(b.f, a.f));
+            let arm = q.ri.max(q.rj) * a.f.length();
+            let dt = (b.ti - a.ti).length().max((b.tj - a.tj).length());
+            worst_t = worst_t.max(dt / arm);
+        }
+        eprintln!("f32 against f64, {touching} pairs: worst {worst_f:.2e} (force), {worst_t:.2e} (torque)");
+        assert!(touching > p.len(), "{touching} touching pairs");
+        assert!(worst_f < 1e-5, "force {worst_f:e}");
+        assert!(worst_t < 1e-5, "torque {worst_t:e}");
+        assert!(worst_f > 0.0, "the f32 law differs from the f64 one");
     }
 
     /// Newton's third law: the contact forces sum to zero up to rounding, so only walls
-    /// (here: the floor) and nothing else exert a net force on the bed.
+    /// (here: the floor) and nothing else exert a net force on the bed; in f32 as in f64,
+    /// because the reaction is the exact negative of the f64 force added to the partner.
     #[test]
     fn contact_forces_cancel_in_pairs() {
         let bed = reference_bed().unwrap();
         let w = crate::medium::dem::DemWorld::new(bed.spec().dem_config(1), &bed.states).unwrap();
-        let mut p = w.particles().clone();
-        let cfg = w.config();
-        let ctx = crate::medium::dem::ctx_of(cfg, 0.003);
-        compute(&mut p, w.force_list(), &ctx, None, false);
-        let total: Vector = p.force.iter().map(|f| f.vec()).sum();
-        let floor = wall_reactions(&p, &ctx)[0];
-        let scale: f64 = p.force.iter().map(|f| f.vec().length()).sum();
-        // rounding of ~1e5 terms of relative size 1e-16 each
-        assert!(
-            (total - floor).length() < 1e-12 * scale,
-            "{total} vs floor {floor}"
-        );
+        for precision in [PairPrecision::F64, PairPrecision::F32] {
+            let mut p = w.particles().clone();
+            let mut ctx = crate::medium::dem::ctx_of(w.config(), 0.003);
+            ctx.precision = precision;
+            compute(&mut p, w.force_list(), &ctx, None, false);
+            let total: Vector = p.force.iter().map(|f| f.vec()).sum();
+            let floor = wall_reactions(&p, &ctx)[0];
+            let scale: f64 = p.force.iter().map(|f| f.vec().length()).sum();
+            // rounding of the f64 sums: ~1e5 terms of relative size 1e-16 each
+            assert!(
+                (total - floor).length() < 1e-12 * scale,
+                "{precision:?}: {total} vs floor {floor}"
+            );
+        }
     }
 }

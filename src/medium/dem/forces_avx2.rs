@@ -11,6 +11,8 @@
 //! the same order as `forces::pair_law` (no fused multiply-add; `max_pd(a, b)` is exactly
 //! `if a > b { a } else { b }` and `min_pd` likewise), the reaction and torque arithmetic is
 //! the same, and memory is updated in the same lane order. The unit test in forces.rs checks it.
+//! The f32 build (`pairs_avx2_f32`, eight pairs on `__m256`) is likewise bitwise
+//! `forces::pair_law_f32`.
 
 #![cfg(target_arch = "x86_64")]
 
@@ -82,12 +84,13 @@ unsafe fn add_lane(v: *mut f64, s: usize, a: __m256d, sub: bool) {
     _mm256_store_pd(p, r);
 }
 
-/// The strip kernel (see `forces::Kernel`), AVX2 build.
+/// The strip kernel (see `forces::Kernel`), AVX2 build; the law in f32 with `F32`
+/// (`forces::PairPrecision`).
 ///
 /// # Safety
 /// The CPU must support AVX2; the caller keeps the slot-range promise of `forces::Kernel`.
 #[target_feature(enable = "avx2")]
-pub unsafe fn strip_avx2(
+pub unsafe fn strip_avx2<const F32: bool>(
     lo: usize,
     hi: usize,
     inp: PairInput,
@@ -96,7 +99,11 @@ pub unsafe fn strip_avx2(
     out: Out,
 ) -> (f64, usize) {
     let (k0, k1) = (nl.start[lo] as usize, nl.start[hi] as usize);
-    let worst = pairs_avx2(&nl.entries[k0..k1], &nl.pair_i[k0..k1], inp, ctx, out);
+    let worst = if F32 {
+        pairs_avx2_f32(&nl.entries[k0..k1], &nl.pair_i[k0..k1], inp, ctx, out)
+    } else {
+        pairs_avx2(&nl.entries[k0..k1], &nl.pair_i[k0..k1], inp, ctx, out)
+    };
     wall_and_damping(lo, hi, inp, ctx, out, worst)
 }
 
@@ -106,13 +113,17 @@ pub unsafe fn strip_avx2(
 /// # Safety
 /// The CPU must support AVX2, and no other thread may touch the force/torque arrays meanwhile.
 #[target_feature(enable = "avx2")]
-pub unsafe fn far_pairs_avx2(
+pub unsafe fn far_pairs_avx2<const F32: bool>(
     inp: PairInput,
     nl: &NeighbourList,
     ctx: &ForceCtx,
     out: Out,
 ) -> (f64, usize) {
-    pairs_avx2(&nl.far_e, &nl.far_i, inp, ctx, out)
+    if F32 {
+        pairs_avx2_f32(&nl.far_e, &nl.far_i, inp, ctx, out)
+    } else {
+        pairs_avx2(&nl.far_e, &nl.far_i, inp, ctx, out)
+    }
 }
 
 /// The pairs `entries[k]` of first partners `pair_i[k]`, four at a time; returns the largest
@@ -284,6 +295,270 @@ unsafe fn pairs_avx2(
             }
         }
         g += 4;
+    }
+    worst
+}
+
+/// The f64 part of four pairs of the f32 kernel, as f32 lanes: d = x_i − shift − x_j,
+/// R² − d², r_i, r_j, v_i − v_j, ω_i, ω_j (`forces::pair_law_f32`'s first lines).
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+unsafe fn geo4(
+    pos: *const f64,
+    vel: *const f64,
+    omega: *const f64,
+    radius: *const f64,
+    (sx, sy, sz): (&[f64; 10], &[f64; 10], &[f64; 10]),
+    ii: [usize; 4],
+    jj: [usize; 4],
+    ss: [usize; 4],
+) -> [__m128; 15] {
+    let (pix, piy, piz) = gather3(pos, ii);
+    let (pjx, pjy, pjz) = gather3(pos, jj);
+    let dx = _mm256_sub_pd(_mm256_sub_pd(pix, gather1(sx.as_ptr(), ss)), pjx);
+    let dy = _mm256_sub_pd(_mm256_sub_pd(piy, gather1(sy.as_ptr(), ss)), pjy);
+    let dz = _mm256_sub_pd(_mm256_sub_pd(piz, gather1(sz.as_ptr(), ss)), pjz);
+    let ri = gather1(radius, ii);
+    let rj = gather1(radius, jj);
+    let rr = _mm256_add_pd(ri, rj);
+    let d2 = _mm256_add_pd(
+        _mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy)),
+        _mm256_mul_pd(dz, dz),
+    );
+    let qd = _mm256_sub_pd(_mm256_mul_pd(rr, rr), d2);
+    let (vix, viy, viz) = gather3(vel, ii);
+    let (vjx, vjy, vjz) = gather3(vel, jj);
+    let (vx, vy, vz) = (
+        _mm256_sub_pd(vix, vjx),
+        _mm256_sub_pd(viy, vjy),
+        _mm256_sub_pd(viz, vjz),
+    );
+    let wi = gather3(omega, ii);
+    let wj = gather3(omega, jj);
+    [
+        _mm256_cvtpd_ps(dx),
+        _mm256_cvtpd_ps(dy),
+        _mm256_cvtpd_ps(dz),
+        _mm256_cvtpd_ps(qd),
+        _mm256_cvtpd_ps(ri),
+        _mm256_cvtpd_ps(rj),
+        _mm256_cvtpd_ps(vx),
+        _mm256_cvtpd_ps(vy),
+        _mm256_cvtpd_ps(vz),
+        _mm256_cvtpd_ps(wi.0),
+        _mm256_cvtpd_ps(wi.1),
+        _mm256_cvtpd_ps(wi.2),
+        _mm256_cvtpd_ps(wj.0),
+        _mm256_cvtpd_ps(wj.1),
+        _mm256_cvtpd_ps(wj.2),
+    ]
+}
+
+/// Two four-lane f32 registers as one eight-lane register.
+#[inline(always)]
+unsafe fn join_ps(lo: __m128, hi: __m128) -> __m256 {
+    _mm256_insertf128_ps::<1>(_mm256_castps128_ps256(lo), hi)
+}
+
+/// The low (`H = 0`) or high four lanes of an f32 register as f64.
+#[inline(always)]
+unsafe fn half_pd<const H: i32>(x: __m256) -> __m256d {
+    _mm256_cvtps_pd(_mm256_extractf128_ps::<H>(x))
+}
+
+/// [`pairs_avx2`] with the law in f32 (`forces::PairPrecision::F32`), eight pairs at a time:
+/// the f64 part of each half ([`geo4`]), then the law on `__m256` operation for operation as
+/// `forces::pair_law_f32`, and the results back in f64, added lane by lane in list order.
+///
+/// # Safety
+/// As for [`pairs_avx2`].
+#[target_feature(enable = "avx2")]
+#[inline]
+unsafe fn pairs_avx2_f32(
+    entries: &[u32],
+    pair_i: &[u32],
+    inp: PairInput,
+    ctx: &ForceCtx,
+    out: Out,
+) -> (f64, usize) {
+    let (pos, vel, omega, radius) = inp.raw();
+    let (force, torque) = out.raw();
+    let sx: [f64; 10] = std::array::from_fn(|s| ctx.shifts[s].x);
+    let sy: [f64; 10] = std::array::from_fn(|s| ctx.shifts[s].y);
+    let sz: [f64; 10] = std::array::from_fn(|s| ctx.shifts[s].z);
+    let pp = &ctx.pp;
+    let k = _mm256_set1_ps(pp.k as f32);
+    let gn = _mm256_set1_ps(pp.gn as f32);
+    let mu = _mm256_set1_ps(pp.mu as f32);
+    let v_reg = _mm256_set1_ps(pp.v_reg as f32);
+    let xg = _mm256_set1_ps(super::forces::xg_f32(super::forces::ramp_slope(pp)));
+    let zero = _mm256_setzero_ps();
+    let half = _mm256_set1_ps(0.5);
+    let one = _mm256_set1_ps(1.0);
+    let sign = _mm256_set1_ps(-0.0);
+    let mut worst = (f64::NEG_INFINITY, 0usize);
+    let pad = FAR_SHIFT << SLOT_BITS;
+    assert_eq!(entries.len(), pair_i.len());
+    let mut g = 0;
+    while g < entries.len() {
+        let n = (entries.len() - g).min(8);
+        let (e, i): ([u32; 8], [u32; 8]) = if n == 8 {
+            (
+                entries[g..g + 8].try_into().unwrap(),
+                pair_i[g..g + 8].try_into().unwrap(),
+            )
+        } else {
+            (
+                std::array::from_fn(|l| if l < n { entries[g + l] } else { pad }),
+                std::array::from_fn(|l| if l < n { pair_i[g + l] } else { 0 }),
+            )
+        };
+        let i: [usize; 8] = i.map(|x| x as usize);
+        let j: [usize; 8] = std::array::from_fn(|l| (e[l] & SLOT_MASK) as usize);
+        let s: [usize; 8] = std::array::from_fn(|l| (e[l] >> SLOT_BITS) as usize);
+        // the f64 part, four lanes at a time: d, R² − d², v_i − v_j, and the f32 conversions
+        let lo = |a: &[usize; 8]| -> [usize; 4] { [a[0], a[1], a[2], a[3]] };
+        let hi = |a: &[usize; 8]| -> [usize; 4] { [a[4], a[5], a[6], a[7]] };
+        let a = geo4(
+            pos,
+            vel,
+            omega,
+            radius,
+            (&sx, &sy, &sz),
+            lo(&i),
+            lo(&j),
+            lo(&s),
+        );
+        let b = geo4(
+            pos,
+            vel,
+            omega,
+            radius,
+            (&sx, &sy, &sz),
+            hi(&i),
+            hi(&j),
+            hi(&s),
+        );
+        let f: [__m256; 15] = std::array::from_fn(|m| join_ps(a[m], b[m]));
+        let [dx, dy, dz, qd, ri, rj, v0x, v0y, v0z, wix, wiy, wiz, wjx, wjy, wjz] = f;
+        let d2 = _mm256_add_ps(
+            _mm256_add_ps(_mm256_mul_ps(dx, dx), _mm256_mul_ps(dy, dy)),
+            _mm256_mul_ps(dz, dz),
+        );
+        let dist = _mm256_sqrt_ps(d2);
+        let inv = _mm256_div_ps(one, dist);
+        let (nx, ny, nz) = (
+            _mm256_mul_ps(dx, inv),
+            _mm256_mul_ps(dy, inv),
+            _mm256_mul_ps(dz, inv),
+        );
+        let delta = _mm256_div_ps(qd, _mm256_add_ps(_mm256_add_ps(ri, rj), dist));
+        let dp = _mm256_max_ps(delta, zero);
+        let h = _mm256_mul_ps(half, dp);
+        let ai = _mm256_sub_ps(ri, h);
+        let aj = _mm256_sub_ps(rj, h);
+        let sxv = _mm256_add_ps(_mm256_mul_ps(ai, wix), _mm256_mul_ps(aj, wjx));
+        let syv = _mm256_add_ps(_mm256_mul_ps(ai, wiy), _mm256_mul_ps(aj, wjy));
+        let szv = _mm256_add_ps(_mm256_mul_ps(ai, wiz), _mm256_mul_ps(aj, wjz));
+        let vx = _mm256_sub_ps(
+            v0x,
+            _mm256_sub_ps(_mm256_mul_ps(syv, nz), _mm256_mul_ps(szv, ny)),
+        );
+        let vy = _mm256_sub_ps(
+            v0y,
+            _mm256_sub_ps(_mm256_mul_ps(szv, nx), _mm256_mul_ps(sxv, nz)),
+        );
+        let vz = _mm256_sub_ps(
+            v0z,
+            _mm256_sub_ps(_mm256_mul_ps(sxv, ny), _mm256_mul_ps(syv, nx)),
+        );
+        let vn = _mm256_add_ps(
+            _mm256_add_ps(_mm256_mul_ps(vx, nx), _mm256_mul_ps(vy, ny)),
+            _mm256_mul_ps(vz, nz),
+        );
+        let tx = _mm256_sub_ps(vx, _mm256_mul_ps(vn, nx));
+        let ty = _mm256_sub_ps(vy, _mm256_mul_ps(vn, ny));
+        let tz = _mm256_sub_ps(vz, _mm256_mul_ps(vn, nz));
+        let vt2 = _mm256_add_ps(
+            _mm256_add_ps(_mm256_mul_ps(tx, tx), _mm256_mul_ps(ty, ty)),
+            _mm256_mul_ps(tz, tz),
+        );
+        let sq = _mm256_sqrt_ps(dp);
+        let fnm = _mm256_max_ps(
+            _mm256_mul_ps(
+                sq,
+                _mm256_sub_ps(_mm256_mul_ps(k, dp), _mm256_mul_ps(gn, vn)),
+            ),
+            zero,
+        );
+        let c = _mm256_min_ps(
+            _mm256_div_ps(
+                _mm256_mul_ps(mu, fnm),
+                _mm256_max_ps(_mm256_sqrt_ps(vt2), v_reg),
+            ),
+            _mm256_mul_ps(xg, sq),
+        );
+        let mc = _mm256_xor_ps(c, sign);
+        let (fx, fy, fz) = (
+            _mm256_mul_ps(mc, tx),
+            _mm256_mul_ps(mc, ty),
+            _mm256_mul_ps(mc, tz),
+        );
+        let f_x = _mm256_add_ps(_mm256_mul_ps(fnm, nx), fx);
+        let f_y = _mm256_add_ps(_mm256_mul_ps(fnm, ny), fy);
+        let f_z = _mm256_add_ps(_mm256_mul_ps(fnm, nz), fz);
+        let c_x = _mm256_sub_ps(_mm256_mul_ps(ny, fz), _mm256_mul_ps(nz, fy));
+        let c_y = _mm256_sub_ps(_mm256_mul_ps(nz, fx), _mm256_mul_ps(nx, fz));
+        let c_z = _mm256_sub_ps(_mm256_mul_ps(nx, fy), _mm256_mul_ps(ny, fx));
+        let mai = _mm256_xor_ps(ai, sign);
+        let maj = _mm256_xor_ps(aj, sign);
+        let (ti_x, ti_y, ti_z) = (
+            _mm256_mul_ps(mai, c_x),
+            _mm256_mul_ps(mai, c_y),
+            _mm256_mul_ps(mai, c_z),
+        );
+        let (tj_x, tj_y, tj_z) = (
+            _mm256_mul_ps(maj, c_x),
+            _mm256_mul_ps(maj, c_y),
+            _mm256_mul_ps(maj, c_z),
+        );
+        let mut dl = [0.0f32; 8];
+        _mm256_storeu_ps(dl.as_mut_ptr(), delta);
+        macro_rules! scatter {
+            ($h:literal) => {{
+                let f = lanes(half_pd::<$h>(f_x), half_pd::<$h>(f_y), half_pd::<$h>(f_z));
+                let ti = lanes(
+                    half_pd::<$h>(ti_x),
+                    half_pd::<$h>(ti_y),
+                    half_pd::<$h>(ti_z),
+                );
+                let tj = lanes(
+                    half_pd::<$h>(tj_x),
+                    half_pd::<$h>(tj_y),
+                    half_pd::<$h>(tj_z),
+                );
+                for l in 0..4 {
+                    let m = 4 * $h + l;
+                    if m >= n {
+                        break;
+                    }
+                    add_lane(force, i[m], f[l], false);
+                    add_lane(torque, i[m], ti[l], false);
+                    if e[m] & ONE_SIDED == 0 {
+                        add_lane(force, j[m], f[l], true);
+                        add_lane(torque, j[m], tj[l], false);
+                    }
+                    if dl[m] as f64 > worst.0 {
+                        worst = (dl[m] as f64, i[m]);
+                    }
+                }
+            }};
+        }
+        scatter!(0);
+        if n > 4 {
+            scatter!(1);
+        }
+        g += 8;
     }
     worst
 }

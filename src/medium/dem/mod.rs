@@ -39,6 +39,7 @@ pub use activity::ActivityParams;
 pub use bed::{build_bed, Bed, BedSpec};
 pub use contact::{hertz_coulomb_force, ContactParams, PairParams};
 pub use container::Container;
+pub use forces::PairPrecision;
 pub use medium::DemMedium;
 pub use particles::{ParticleState, Particles, SizeDistribution};
 pub use query::ParticleView;
@@ -67,6 +68,8 @@ pub struct DemConfig {
     /// in (0, 1]; 1 evaluates every Verlet pair. The forces are bitwise the same for any
     /// value (close_list.rs); it trades filter passes against force-pass work.
     pub close_gap: f64,
+    /// The pair law's arithmetic ([`PairPrecision`]; f64 unless asked).
+    pub pair_precision: PairPrecision,
     /// Worker threads (≥ 1).
     pub threads: usize,
     pub watchdog: WatchdogParams,
@@ -102,6 +105,7 @@ impl DemConfig {
             dt: None,
             skin: DEFAULT_SKIN,
             close_gap: close_list::GAP_OF_SKIN,
+            pair_precision: PairPrecision::F64,
             threads: 1,
             watchdog: WatchdogParams::default(),
             damping: 0.0,
@@ -1062,5 +1066,6 @@ fn ctx_of(cfg: &DemConfig, r_min: f64) -> ForceCtx<'_> {
         pp: cfg.contact.particle_particle(),
         pw: cfg.contact.particle_wall(),
         damping: cfg.damping,
+        precision: cfg.pair_precision,
     }
 }
