@@ -126,6 +126,201 @@ pub unsafe fn far_pairs_avx2<const F32: bool>(
     }
 }
 
+/// A kernel's lane register: four f64 (`__m256d`) or eight f32 (`__m256`), with the
+/// operations the law uses (each one instruction, no fused multiply-add).
+trait Lanes: Copy {
+    unsafe fn splat(x: f64) -> Self;
+    unsafe fn add(a: Self, b: Self) -> Self;
+    unsafe fn sub(a: Self, b: Self) -> Self;
+    unsafe fn mul(a: Self, b: Self) -> Self;
+    unsafe fn div(a: Self, b: Self) -> Self;
+    unsafe fn sqrt(a: Self) -> Self;
+    /// `if a > b { a } else { b }`, lane-wise (`forces::fmax`).
+    unsafe fn max(a: Self, b: Self) -> Self;
+    /// `if a < b { a } else { b }`, lane-wise (`forces::fmin`).
+    unsafe fn min(a: Self, b: Self) -> Self;
+    /// −a, exact (the sign bit flipped).
+    unsafe fn neg(a: Self) -> Self;
+}
+
+impl Lanes for __m256d {
+    #[inline(always)]
+    unsafe fn splat(x: f64) -> Self {
+        _mm256_set1_pd(x)
+    }
+    #[inline(always)]
+    unsafe fn add(a: Self, b: Self) -> Self {
+        _mm256_add_pd(a, b)
+    }
+    #[inline(always)]
+    unsafe fn sub(a: Self, b: Self) -> Self {
+        _mm256_sub_pd(a, b)
+    }
+    #[inline(always)]
+    unsafe fn mul(a: Self, b: Self) -> Self {
+        _mm256_mul_pd(a, b)
+    }
+    #[inline(always)]
+    unsafe fn div(a: Self, b: Self) -> Self {
+        _mm256_div_pd(a, b)
+    }
+    #[inline(always)]
+    unsafe fn sqrt(a: Self) -> Self {
+        _mm256_sqrt_pd(a)
+    }
+    #[inline(always)]
+    unsafe fn max(a: Self, b: Self) -> Self {
+        _mm256_max_pd(a, b)
+    }
+    #[inline(always)]
+    unsafe fn min(a: Self, b: Self) -> Self {
+        _mm256_min_pd(a, b)
+    }
+    #[inline(always)]
+    unsafe fn neg(a: Self) -> Self {
+        _mm256_xor_pd(a, _mm256_set1_pd(-0.0))
+    }
+}
+
+impl Lanes for __m256 {
+    /// Rounded to nearest, as `forces::Real::of`.
+    #[inline(always)]
+    unsafe fn splat(x: f64) -> Self {
+        _mm256_set1_ps(x as f32)
+    }
+    #[inline(always)]
+    unsafe fn add(a: Self, b: Self) -> Self {
+        _mm256_add_ps(a, b)
+    }
+    #[inline(always)]
+    unsafe fn sub(a: Self, b: Self) -> Self {
+        _mm256_sub_ps(a, b)
+    }
+    #[inline(always)]
+    unsafe fn mul(a: Self, b: Self) -> Self {
+        _mm256_mul_ps(a, b)
+    }
+    #[inline(always)]
+    unsafe fn div(a: Self, b: Self) -> Self {
+        _mm256_div_ps(a, b)
+    }
+    #[inline(always)]
+    unsafe fn sqrt(a: Self) -> Self {
+        _mm256_sqrt_ps(a)
+    }
+    #[inline(always)]
+    unsafe fn max(a: Self, b: Self) -> Self {
+        _mm256_max_ps(a, b)
+    }
+    #[inline(always)]
+    unsafe fn min(a: Self, b: Self) -> Self {
+        _mm256_min_ps(a, b)
+    }
+    #[inline(always)]
+    unsafe fn neg(a: Self) -> Self {
+        _mm256_xor_ps(a, _mm256_set1_ps(-0.0))
+    }
+}
+
+/// The law's constants, splatted once per call of a kernel.
+#[derive(Clone, Copy)]
+struct LawConsts<L> {
+    k: L,
+    gn: L,
+    mu: L,
+    v_reg: L,
+    xg: L,
+}
+
+impl<L: Lanes> LawConsts<L> {
+    #[inline(always)]
+    unsafe fn of(pp: &super::contact::PairParams, xg: f64) -> Self {
+        LawConsts {
+            k: L::splat(pp.k),
+            gn: L::splat(pp.gn),
+            mu: L::splat(pp.mu),
+            v_reg: L::splat(pp.v_reg),
+            xg: L::splat(xg),
+        }
+    }
+}
+
+/// The law's results on the lanes: the force on `i` and the torques on `i` and `j`, as
+/// (x, y, z) registers.
+struct LawLanes<L> {
+    f: [L; 3],
+    ti: [L; 3],
+    tj: [L; 3],
+}
+
+/// `forces::law_in`, operation for operation, on lanes: `d` = x_i − shift − x_j, `v0` =
+/// v_i − v_j, the spins, the radii and the signed overlap `delta` (computed by the caller
+/// from `dist`, as the precision's law does).
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+unsafe fn law_lanes<L: Lanes>(
+    [dx, dy, dz]: [L; 3],
+    [v0x, v0y, v0z]: [L; 3],
+    [wix, wiy, wiz]: [L; 3],
+    [wjx, wjy, wjz]: [L; 3],
+    ri: L,
+    rj: L,
+    delta: L,
+    dist: L,
+    c: &LawConsts<L>,
+) -> LawLanes<L> {
+    let (add, sub, mul) = (L::add, L::sub, L::mul);
+    let zero = L::splat(0.0);
+    let inv = L::div(L::splat(1.0), dist);
+    let (nx, ny, nz) = (mul(dx, inv), mul(dy, inv), mul(dz, inv));
+    let dp = L::max(delta, zero);
+    let h = mul(L::splat(0.5), dp);
+    let ai = sub(ri, h);
+    let aj = sub(rj, h);
+    let sxv = add(mul(ai, wix), mul(aj, wjx));
+    let syv = add(mul(ai, wiy), mul(aj, wjy));
+    let szv = add(mul(ai, wiz), mul(aj, wjz));
+    let vx = sub(v0x, sub(mul(syv, nz), mul(szv, ny)));
+    let vy = sub(v0y, sub(mul(szv, nx), mul(sxv, nz)));
+    let vz = sub(v0z, sub(mul(sxv, ny), mul(syv, nx)));
+    let vn = add(add(mul(vx, nx), mul(vy, ny)), mul(vz, nz));
+    let tx = sub(vx, mul(vn, nx));
+    let ty = sub(vy, mul(vn, ny));
+    let tz = sub(vz, mul(vn, nz));
+    let vt2 = add(add(mul(tx, tx), mul(ty, ty)), mul(tz, tz));
+    let sq = L::sqrt(dp);
+    let fnm = L::max(mul(sq, sub(mul(c.k, dp), mul(c.gn, vn))), zero);
+    let cf = L::min(
+        L::div(mul(c.mu, fnm), L::max(L::sqrt(vt2), c.v_reg)),
+        mul(c.xg, sq),
+    );
+    let mc = L::neg(cf);
+    let (fx, fy, fz) = (mul(mc, tx), mul(mc, ty), mul(mc, tz));
+    let f = [
+        add(mul(fnm, nx), fx),
+        add(mul(fnm, ny), fy),
+        add(mul(fnm, nz), fz),
+    ];
+    let cv = [
+        sub(mul(ny, fz), mul(nz, fy)),
+        sub(mul(nz, fx), mul(nx, fz)),
+        sub(mul(nx, fy), mul(ny, fx)),
+    ];
+    // torques −(r − h)·c on each partner (r − h is ai / aj, computed the same way)
+    let (mai, maj) = (L::neg(ai), L::neg(aj));
+    LawLanes {
+        f,
+        ti: cv.map(|x| mul(mai, x)),
+        tj: cv.map(|x| mul(maj, x)),
+    }
+}
+
+/// `|x|²` on lanes, summed as `forces::law_in` does.
+#[inline(always)]
+unsafe fn norm2<L: Lanes>([x, y, z]: [L; 3]) -> L {
+    L::add(L::add(L::mul(x, x), L::mul(y, y)), L::mul(z, z))
+}
+
 /// The pairs `entries[k]` of first partners `pair_i[k]`, four at a time; returns the largest
 /// overlap and its first partner (the first in list order on ties).
 ///
@@ -146,16 +341,7 @@ unsafe fn pairs_avx2(
     let sx: [f64; 10] = std::array::from_fn(|s| ctx.shifts[s].x);
     let sy: [f64; 10] = std::array::from_fn(|s| ctx.shifts[s].y);
     let sz: [f64; 10] = std::array::from_fn(|s| ctx.shifts[s].z);
-    let pp = &ctx.pp;
-    let k = _mm256_set1_pd(pp.k);
-    let gn = _mm256_set1_pd(pp.gn);
-    let mu = _mm256_set1_pd(pp.mu);
-    let v_reg = _mm256_set1_pd(pp.v_reg);
-    let xg = _mm256_set1_pd(super::forces::ramp_slope(pp));
-    let zero = _mm256_setzero_pd();
-    let half = _mm256_set1_pd(0.5);
-    let one = _mm256_set1_pd(1.0);
-    let sign = _mm256_set1_pd(-0.0);
+    let consts = LawConsts::<__m256d>::of(&ctx.pp, super::forces::ramp_slope(&ctx.pp));
     let mut worst = (f64::NEG_INFINITY, 0usize);
     let pad = FAR_SHIFT << SLOT_BITS;
     assert_eq!(entries.len(), pair_i.len());
@@ -190,95 +376,29 @@ unsafe fn pairs_avx2(
         let dz = _mm256_sub_pd(_mm256_sub_pd(piz, shz), pjz);
         let ri = gather1(radius, i);
         let rj = gather1(radius, j);
-
-        // pair_law, operation for operation
-        let d2 = _mm256_add_pd(
-            _mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy)),
-            _mm256_mul_pd(dz, dz),
-        );
-        let dist = _mm256_sqrt_pd(d2);
-        let inv = _mm256_div_pd(one, dist);
-        let (nx, ny, nz) = (
-            _mm256_mul_pd(dx, inv),
-            _mm256_mul_pd(dy, inv),
-            _mm256_mul_pd(dz, inv),
-        );
+        let dist = _mm256_sqrt_pd(norm2([dx, dy, dz]));
         let delta = _mm256_sub_pd(_mm256_add_pd(ri, rj), dist);
-        let dp = _mm256_max_pd(delta, zero);
-        let h = _mm256_mul_pd(half, dp);
-        let ai = _mm256_sub_pd(ri, h);
-        let aj = _mm256_sub_pd(rj, h);
-        let (wix, wiy, wiz) = gather3(omega, i);
-        let (wjx, wjy, wjz) = gather3(omega, j);
-        let sxv = _mm256_add_pd(_mm256_mul_pd(ai, wix), _mm256_mul_pd(aj, wjx));
-        let syv = _mm256_add_pd(_mm256_mul_pd(ai, wiy), _mm256_mul_pd(aj, wjy));
-        let szv = _mm256_add_pd(_mm256_mul_pd(ai, wiz), _mm256_mul_pd(aj, wjz));
-        let (vix, viy, viz) = gather3(vel, i);
-        let (vjx, vjy, vjz) = gather3(vel, j);
-        let vx = _mm256_sub_pd(
-            _mm256_sub_pd(vix, vjx),
-            _mm256_sub_pd(_mm256_mul_pd(syv, nz), _mm256_mul_pd(szv, ny)),
+        let (wi, wj) = (gather3(omega, i), gather3(omega, j));
+        let (vi, vj) = (gather3(vel, i), gather3(vel, j));
+        let v0 = [
+            _mm256_sub_pd(vi.0, vj.0),
+            _mm256_sub_pd(vi.1, vj.1),
+            _mm256_sub_pd(vi.2, vj.2),
+        ];
+        let r = law_lanes(
+            [dx, dy, dz],
+            v0,
+            [wi.0, wi.1, wi.2],
+            [wj.0, wj.1, wj.2],
+            ri,
+            rj,
+            delta,
+            dist,
+            &consts,
         );
-        let vy = _mm256_sub_pd(
-            _mm256_sub_pd(viy, vjy),
-            _mm256_sub_pd(_mm256_mul_pd(szv, nx), _mm256_mul_pd(sxv, nz)),
-        );
-        let vz = _mm256_sub_pd(
-            _mm256_sub_pd(viz, vjz),
-            _mm256_sub_pd(_mm256_mul_pd(sxv, ny), _mm256_mul_pd(syv, nx)),
-        );
-        let vn = _mm256_add_pd(
-            _mm256_add_pd(_mm256_mul_pd(vx, nx), _mm256_mul_pd(vy, ny)),
-            _mm256_mul_pd(vz, nz),
-        );
-        let tx = _mm256_sub_pd(vx, _mm256_mul_pd(vn, nx));
-        let ty = _mm256_sub_pd(vy, _mm256_mul_pd(vn, ny));
-        let tz = _mm256_sub_pd(vz, _mm256_mul_pd(vn, nz));
-        let vt2 = _mm256_add_pd(
-            _mm256_add_pd(_mm256_mul_pd(tx, tx), _mm256_mul_pd(ty, ty)),
-            _mm256_mul_pd(tz, tz),
-        );
-        let sq = _mm256_sqrt_pd(dp);
-        let fnm = _mm256_max_pd(
-            _mm256_mul_pd(
-                sq,
-                _mm256_sub_pd(_mm256_mul_pd(k, dp), _mm256_mul_pd(gn, vn)),
-            ),
-            zero,
-        );
-        let c = _mm256_min_pd(
-            _mm256_div_pd(
-                _mm256_mul_pd(mu, fnm),
-                _mm256_max_pd(_mm256_sqrt_pd(vt2), v_reg),
-            ),
-            _mm256_mul_pd(xg, sq),
-        );
-        let mc = _mm256_xor_pd(c, sign); // −c, exact
-        let (fx, fy, fz) = (
-            _mm256_mul_pd(mc, tx),
-            _mm256_mul_pd(mc, ty),
-            _mm256_mul_pd(mc, tz),
-        );
-        let f_x = _mm256_add_pd(_mm256_mul_pd(fnm, nx), fx);
-        let f_y = _mm256_add_pd(_mm256_mul_pd(fnm, ny), fy);
-        let f_z = _mm256_add_pd(_mm256_mul_pd(fnm, nz), fz);
-        let c_x = _mm256_sub_pd(_mm256_mul_pd(ny, fz), _mm256_mul_pd(nz, fy));
-        let c_y = _mm256_sub_pd(_mm256_mul_pd(nz, fx), _mm256_mul_pd(nx, fz));
-        let c_z = _mm256_sub_pd(_mm256_mul_pd(nx, fy), _mm256_mul_pd(ny, fx));
-        // torques −(r − h)·c on each partner (r − h is ai / aj, computed the same way)
-        let mai = _mm256_xor_pd(ai, sign);
-        let maj = _mm256_xor_pd(aj, sign);
-        let ti = lanes(
-            _mm256_mul_pd(mai, c_x),
-            _mm256_mul_pd(mai, c_y),
-            _mm256_mul_pd(mai, c_z),
-        );
-        let tj = lanes(
-            _mm256_mul_pd(maj, c_x),
-            _mm256_mul_pd(maj, c_y),
-            _mm256_mul_pd(maj, c_z),
-        );
-        let f = lanes(f_x, f_y, f_z);
+        let ti = lanes(r.ti[0], r.ti[1], r.ti[2]);
+        let tj = lanes(r.tj[0], r.tj[1], r.tj[2]);
+        let f = lanes(r.f[0], r.f[1], r.f[2]);
         let mut dl = [0.0f64; 4];
         _mm256_storeu_pd(dl.as_mut_ptr(), delta);
         // `out.add(i, f, ti)` then, unless one-sided, `out.add(j, −f, tj)`, lane by lane
@@ -386,16 +506,9 @@ unsafe fn pairs_avx2_f32(
     let sx: [f64; 10] = std::array::from_fn(|s| ctx.shifts[s].x);
     let sy: [f64; 10] = std::array::from_fn(|s| ctx.shifts[s].y);
     let sz: [f64; 10] = std::array::from_fn(|s| ctx.shifts[s].z);
-    let pp = &ctx.pp;
-    let k = _mm256_set1_ps(pp.k as f32);
-    let gn = _mm256_set1_ps(pp.gn as f32);
-    let mu = _mm256_set1_ps(pp.mu as f32);
-    let v_reg = _mm256_set1_ps(pp.v_reg as f32);
-    let xg = _mm256_set1_ps(super::forces::xg_f32(super::forces::ramp_slope(pp)));
-    let zero = _mm256_setzero_ps();
-    let half = _mm256_set1_ps(0.5);
-    let one = _mm256_set1_ps(1.0);
-    let sign = _mm256_set1_ps(-0.0);
+    // (the cap slope clamped to f32's range first, as `forces::xg_f32`)
+    let xg = super::forces::xg_f32(super::forces::ramp_slope(&ctx.pp)) as f64;
+    let consts = LawConsts::<__m256>::of(&ctx.pp, xg);
     let mut worst = (f64::NEG_INFINITY, 0usize);
     let pad = FAR_SHIFT << SLOT_BITS;
     assert_eq!(entries.len(), pair_i.len());
@@ -441,87 +554,20 @@ unsafe fn pairs_avx2_f32(
         );
         let f: [__m256; 15] = std::array::from_fn(|m| join_ps(a[m], b[m]));
         let [dx, dy, dz, qd, ri, rj, v0x, v0y, v0z, wix, wiy, wiz, wjx, wjy, wjz] = f;
-        let d2 = _mm256_add_ps(
-            _mm256_add_ps(_mm256_mul_ps(dx, dx), _mm256_mul_ps(dy, dy)),
-            _mm256_mul_ps(dz, dz),
-        );
-        let dist = _mm256_sqrt_ps(d2);
-        let inv = _mm256_div_ps(one, dist);
-        let (nx, ny, nz) = (
-            _mm256_mul_ps(dx, inv),
-            _mm256_mul_ps(dy, inv),
-            _mm256_mul_ps(dz, inv),
-        );
+        let dist = _mm256_sqrt_ps(norm2([dx, dy, dz]));
         let delta = _mm256_div_ps(qd, _mm256_add_ps(_mm256_add_ps(ri, rj), dist));
-        let dp = _mm256_max_ps(delta, zero);
-        let h = _mm256_mul_ps(half, dp);
-        let ai = _mm256_sub_ps(ri, h);
-        let aj = _mm256_sub_ps(rj, h);
-        let sxv = _mm256_add_ps(_mm256_mul_ps(ai, wix), _mm256_mul_ps(aj, wjx));
-        let syv = _mm256_add_ps(_mm256_mul_ps(ai, wiy), _mm256_mul_ps(aj, wjy));
-        let szv = _mm256_add_ps(_mm256_mul_ps(ai, wiz), _mm256_mul_ps(aj, wjz));
-        let vx = _mm256_sub_ps(
-            v0x,
-            _mm256_sub_ps(_mm256_mul_ps(syv, nz), _mm256_mul_ps(szv, ny)),
+        let r = law_lanes(
+            [dx, dy, dz],
+            [v0x, v0y, v0z],
+            [wix, wiy, wiz],
+            [wjx, wjy, wjz],
+            ri,
+            rj,
+            delta,
+            dist,
+            &consts,
         );
-        let vy = _mm256_sub_ps(
-            v0y,
-            _mm256_sub_ps(_mm256_mul_ps(szv, nx), _mm256_mul_ps(sxv, nz)),
-        );
-        let vz = _mm256_sub_ps(
-            v0z,
-            _mm256_sub_ps(_mm256_mul_ps(sxv, ny), _mm256_mul_ps(syv, nx)),
-        );
-        let vn = _mm256_add_ps(
-            _mm256_add_ps(_mm256_mul_ps(vx, nx), _mm256_mul_ps(vy, ny)),
-            _mm256_mul_ps(vz, nz),
-        );
-        let tx = _mm256_sub_ps(vx, _mm256_mul_ps(vn, nx));
-        let ty = _mm256_sub_ps(vy, _mm256_mul_ps(vn, ny));
-        let tz = _mm256_sub_ps(vz, _mm256_mul_ps(vn, nz));
-        let vt2 = _mm256_add_ps(
-            _mm256_add_ps(_mm256_mul_ps(tx, tx), _mm256_mul_ps(ty, ty)),
-            _mm256_mul_ps(tz, tz),
-        );
-        let sq = _mm256_sqrt_ps(dp);
-        let fnm = _mm256_max_ps(
-            _mm256_mul_ps(
-                sq,
-                _mm256_sub_ps(_mm256_mul_ps(k, dp), _mm256_mul_ps(gn, vn)),
-            ),
-            zero,
-        );
-        let c = _mm256_min_ps(
-            _mm256_div_ps(
-                _mm256_mul_ps(mu, fnm),
-                _mm256_max_ps(_mm256_sqrt_ps(vt2), v_reg),
-            ),
-            _mm256_mul_ps(xg, sq),
-        );
-        let mc = _mm256_xor_ps(c, sign);
-        let (fx, fy, fz) = (
-            _mm256_mul_ps(mc, tx),
-            _mm256_mul_ps(mc, ty),
-            _mm256_mul_ps(mc, tz),
-        );
-        let f_x = _mm256_add_ps(_mm256_mul_ps(fnm, nx), fx);
-        let f_y = _mm256_add_ps(_mm256_mul_ps(fnm, ny), fy);
-        let f_z = _mm256_add_ps(_mm256_mul_ps(fnm, nz), fz);
-        let c_x = _mm256_sub_ps(_mm256_mul_ps(ny, fz), _mm256_mul_ps(nz, fy));
-        let c_y = _mm256_sub_ps(_mm256_mul_ps(nz, fx), _mm256_mul_ps(nx, fz));
-        let c_z = _mm256_sub_ps(_mm256_mul_ps(nx, fy), _mm256_mul_ps(ny, fx));
-        let mai = _mm256_xor_ps(ai, sign);
-        let maj = _mm256_xor_ps(aj, sign);
-        let (ti_x, ti_y, ti_z) = (
-            _mm256_mul_ps(mai, c_x),
-            _mm256_mul_ps(mai, c_y),
-            _mm256_mul_ps(mai, c_z),
-        );
-        let (tj_x, tj_y, tj_z) = (
-            _mm256_mul_ps(maj, c_x),
-            _mm256_mul_ps(maj, c_y),
-            _mm256_mul_ps(maj, c_z),
-        );
+        let ([f_x, f_y, f_z], [ti_x, ti_y, ti_z], [tj_x, tj_y, tj_z]) = (r.f, r.ti, r.tj);
         let mut dl = [0.0f32; 8];
         _mm256_storeu_ps(dl.as_mut_ptr(), delta);
         macro_rules! scatter {
