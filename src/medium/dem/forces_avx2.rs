@@ -70,6 +70,12 @@ pub(super) unsafe fn lanes(x: __m256d, y: __m256d, z: __m256d) -> [__m256d; 4] {
     ]
 }
 
+/// [`lanes`] of an (x, y, z) array.
+#[inline(always)]
+unsafe fn lanes3([x, y, z]: [__m256d; 3]) -> [__m256d; 4] {
+    lanes(x, y, z)
+}
+
 /// `v[s] += a` (or `−=` with `sub`) on a 32-byte aligned (x, y, z, 0) slot, component by
 /// component like `Vector += Vector` (the padding stays 0 ± 0 = 0).
 #[inline(always)]
@@ -143,84 +149,79 @@ trait Lanes: Copy {
     unsafe fn neg(a: Self) -> Self;
 }
 
-impl Lanes for __m256d {
-    #[inline(always)]
-    unsafe fn splat(x: f64) -> Self {
-        _mm256_set1_pd(x)
-    }
-    #[inline(always)]
-    unsafe fn add(a: Self, b: Self) -> Self {
-        _mm256_add_pd(a, b)
-    }
-    #[inline(always)]
-    unsafe fn sub(a: Self, b: Self) -> Self {
-        _mm256_sub_pd(a, b)
-    }
-    #[inline(always)]
-    unsafe fn mul(a: Self, b: Self) -> Self {
-        _mm256_mul_pd(a, b)
-    }
-    #[inline(always)]
-    unsafe fn div(a: Self, b: Self) -> Self {
-        _mm256_div_pd(a, b)
-    }
-    #[inline(always)]
-    unsafe fn sqrt(a: Self) -> Self {
-        _mm256_sqrt_pd(a)
-    }
-    #[inline(always)]
-    unsafe fn max(a: Self, b: Self) -> Self {
-        _mm256_max_pd(a, b)
-    }
-    #[inline(always)]
-    unsafe fn min(a: Self, b: Self) -> Self {
-        _mm256_min_pd(a, b)
-    }
-    #[inline(always)]
-    unsafe fn neg(a: Self) -> Self {
-        _mm256_xor_pd(a, _mm256_set1_pd(-0.0))
-    }
+/// `impl Lanes` for one register type from its intrinsics (the two impls differ only in
+/// the suffix: `_pd` for four f64, `_ps` for eight f32; `splat` rounds to the lane type to
+/// nearest, as `forces::Real::of`).
+macro_rules! impl_lanes {
+    ($t:ty, $float:ty, $set1:ident, $add:ident, $sub:ident, $mul:ident, $div:ident,
+     $sqrt:ident, $max:ident, $min:ident, $xor:ident) => {
+        impl Lanes for $t {
+            #[inline(always)]
+            unsafe fn splat(x: f64) -> Self {
+                $set1(x as $float)
+            }
+            #[inline(always)]
+            unsafe fn add(a: Self, b: Self) -> Self {
+                $add(a, b)
+            }
+            #[inline(always)]
+            unsafe fn sub(a: Self, b: Self) -> Self {
+                $sub(a, b)
+            }
+            #[inline(always)]
+            unsafe fn mul(a: Self, b: Self) -> Self {
+                $mul(a, b)
+            }
+            #[inline(always)]
+            unsafe fn div(a: Self, b: Self) -> Self {
+                $div(a, b)
+            }
+            #[inline(always)]
+            unsafe fn sqrt(a: Self) -> Self {
+                $sqrt(a)
+            }
+            #[inline(always)]
+            unsafe fn max(a: Self, b: Self) -> Self {
+                $max(a, b)
+            }
+            #[inline(always)]
+            unsafe fn min(a: Self, b: Self) -> Self {
+                $min(a, b)
+            }
+            #[inline(always)]
+            unsafe fn neg(a: Self) -> Self {
+                $xor(a, $set1(-0.0))
+            }
+        }
+    };
 }
 
-impl Lanes for __m256 {
-    /// Rounded to nearest, as `forces::Real::of`.
-    #[inline(always)]
-    unsafe fn splat(x: f64) -> Self {
-        _mm256_set1_ps(x as f32)
-    }
-    #[inline(always)]
-    unsafe fn add(a: Self, b: Self) -> Self {
-        _mm256_add_ps(a, b)
-    }
-    #[inline(always)]
-    unsafe fn sub(a: Self, b: Self) -> Self {
-        _mm256_sub_ps(a, b)
-    }
-    #[inline(always)]
-    unsafe fn mul(a: Self, b: Self) -> Self {
-        _mm256_mul_ps(a, b)
-    }
-    #[inline(always)]
-    unsafe fn div(a: Self, b: Self) -> Self {
-        _mm256_div_ps(a, b)
-    }
-    #[inline(always)]
-    unsafe fn sqrt(a: Self) -> Self {
-        _mm256_sqrt_ps(a)
-    }
-    #[inline(always)]
-    unsafe fn max(a: Self, b: Self) -> Self {
-        _mm256_max_ps(a, b)
-    }
-    #[inline(always)]
-    unsafe fn min(a: Self, b: Self) -> Self {
-        _mm256_min_ps(a, b)
-    }
-    #[inline(always)]
-    unsafe fn neg(a: Self) -> Self {
-        _mm256_xor_ps(a, _mm256_set1_ps(-0.0))
-    }
-}
+impl_lanes!(
+    __m256d,
+    f64,
+    _mm256_set1_pd,
+    _mm256_add_pd,
+    _mm256_sub_pd,
+    _mm256_mul_pd,
+    _mm256_div_pd,
+    _mm256_sqrt_pd,
+    _mm256_max_pd,
+    _mm256_min_pd,
+    _mm256_xor_pd
+);
+impl_lanes!(
+    __m256,
+    f32,
+    _mm256_set1_ps,
+    _mm256_add_ps,
+    _mm256_sub_ps,
+    _mm256_mul_ps,
+    _mm256_div_ps,
+    _mm256_sqrt_ps,
+    _mm256_max_ps,
+    _mm256_min_ps,
+    _mm256_xor_ps
+);
 
 /// The law's constants, splatted once per call of a kernel.
 #[derive(Clone, Copy)]
@@ -310,8 +311,8 @@ unsafe fn law_lanes<L: Lanes>(
     let (mai, maj) = (L::neg(ai), L::neg(aj));
     LawLanes {
         f,
-        ti: cv.map(|x| mul(mai, x)),
-        tj: cv.map(|x| mul(maj, x)),
+        ti: [mul(mai, cv[0]), mul(mai, cv[1]), mul(mai, cv[2])],
+        tj: [mul(maj, cv[0]), mul(maj, cv[1]), mul(maj, cv[2])],
     }
 }
 
@@ -319,6 +320,134 @@ unsafe fn law_lanes<L: Lanes>(
 #[inline(always)]
 unsafe fn norm2<L: Lanes>([x, y, z]: [L; 3]) -> L {
     L::add(L::add(L::mul(x, x), L::mul(y, y)), L::mul(z, z))
+}
+
+/// One group of `N` lanes of a pair list: its length (< N only at the end; the padding lanes
+/// pair slot 0 with itself through the far-away shift), entries and slots.
+struct Group<const N: usize> {
+    n: usize,
+    e: [u32; N],
+    i: [usize; N],
+    j: [usize; N],
+    s: [usize; N],
+}
+
+impl<const N: usize> Group<N> {
+    #[inline(always)]
+    fn at(entries: &[u32], pair_i: &[u32], g: usize) -> Self {
+        let n = (entries.len() - g).min(N);
+        let pad = FAR_SHIFT << SLOT_BITS;
+        // (the full groups, all but a strip's last, without a test per lane)
+        let (e, i): ([u32; N], [u32; N]) = if n == N {
+            (
+                entries[g..g + N].try_into().unwrap(),
+                pair_i[g..g + N].try_into().unwrap(),
+            )
+        } else {
+            (
+                std::array::from_fn(|l| if l < n { entries[g + l] } else { pad }),
+                std::array::from_fn(|l| if l < n { pair_i[g + l] } else { 0 }),
+            )
+        };
+        Group {
+            n,
+            e,
+            i: i.map(|x| x as usize),
+            j: std::array::from_fn(|l| (e[l] & SLOT_MASK) as usize),
+            s: std::array::from_fn(|l| (e[l] >> SLOT_BITS) as usize),
+        }
+    }
+
+    /// Lanes `4q .. 4q + 4` of `a` (one of this group's slot arrays).
+    #[inline(always)]
+    fn quad(&self, a: &[usize; N], q: usize) -> [usize; 4] {
+        [a[4 * q], a[4 * q + 1], a[4 * q + 2], a[4 * q + 3]]
+    }
+}
+
+/// The shift table as three coordinate arrays, gathered like particle data.
+struct Shifts([[f64; 10]; 3]);
+
+impl Shifts {
+    fn of(ctx: &ForceCtx) -> Self {
+        Shifts(std::array::from_fn(|c| {
+            std::array::from_fn(|s| ctx.shifts[s][c])
+        }))
+    }
+}
+
+/// The f64 part shared by both precisions for four pairs (slots `i`, `j`, shifts `s`):
+/// `d` = x_i − shift − x_j, v_i − v_j, ω_i, ω_j, r_i, r_j.
+#[inline(always)]
+unsafe fn gather_pairs(
+    inp: &PairInput,
+    sh: &Shifts,
+    i: [usize; 4],
+    j: [usize; 4],
+    s: [usize; 4],
+) -> (
+    [__m256d; 3],
+    [__m256d; 3],
+    [__m256d; 3],
+    [__m256d; 3],
+    __m256d,
+    __m256d,
+) {
+    // (no closures or `array::from_fn` here or in the kernels: with intrinsics inside they
+    // became calls that were not inlined)
+    let (pos, vel, omega, radius) = inp.raw();
+    let (pix, piy, piz) = gather3(pos, i);
+    let (pjx, pjy, pjz) = gather3(pos, j);
+    let d = [
+        _mm256_sub_pd(_mm256_sub_pd(pix, gather1(sh.0[0].as_ptr(), s)), pjx),
+        _mm256_sub_pd(_mm256_sub_pd(piy, gather1(sh.0[1].as_ptr(), s)), pjy),
+        _mm256_sub_pd(_mm256_sub_pd(piz, gather1(sh.0[2].as_ptr(), s)), pjz),
+    ];
+    let (vix, viy, viz) = gather3(vel, i);
+    let (vjx, vjy, vjz) = gather3(vel, j);
+    let v0 = [
+        _mm256_sub_pd(vix, vjx),
+        _mm256_sub_pd(viy, vjy),
+        _mm256_sub_pd(viz, vjz),
+    ];
+    let (wix, wiy, wiz) = gather3(omega, i);
+    let (wjx, wjy, wjz) = gather3(omega, j);
+    let (wi, wj) = ([wix, wiy, wiz], [wjx, wjy, wjz]);
+    (d, v0, wi, wj, gather1(radius, i), gather1(radius, j))
+}
+
+/// Adds four lanes' results, those of lanes `4q ..` of the group (`f`, `ti`, `tj` in the
+/// layout of [`lanes`], overlaps `dl`), to memory lane by lane: `out.add(i, f, ti)` then,
+/// unless one-sided, `out.add(j, −f, tj)` (x − y is bitwise x + (−y)); and tracks the
+/// largest overlap (the first in list order on ties).
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+unsafe fn scatter_quad<const N: usize>(
+    (force, torque): (*mut f64, *mut f64),
+    grp: &Group<N>,
+    q: usize,
+    f: [__m256d; 4],
+    ti: [__m256d; 4],
+    tj: [__m256d; 4],
+    dl: [f64; 4],
+    worst: &mut (f64, usize),
+) {
+    for l in 0..4 {
+        let m = 4 * q + l;
+        if m >= grp.n {
+            break;
+        }
+        let (i, j) = (grp.i[m], grp.j[m]);
+        add_lane(force, i, f[l], false);
+        add_lane(torque, i, ti[l], false);
+        if grp.e[m] & ONE_SIDED == 0 {
+            add_lane(force, j, f[l], true);
+            add_lane(torque, j, tj[l], false);
+        }
+        if dl[l] > worst.0 {
+            *worst = (dl[l], i);
+        }
+    }
 }
 
 /// The pairs `entries[k]` of first partners `pair_i[k]`, four at a time; returns the largest
@@ -335,142 +464,55 @@ unsafe fn pairs_avx2(
     ctx: &ForceCtx,
     out: Out,
 ) -> (f64, usize) {
-    let (pos, vel, omega, radius) = inp.raw();
-    let (force, torque) = out.raw();
-    // the shift table as three coordinate arrays, gathered like particle data
-    let sx: [f64; 10] = std::array::from_fn(|s| ctx.shifts[s].x);
-    let sy: [f64; 10] = std::array::from_fn(|s| ctx.shifts[s].y);
-    let sz: [f64; 10] = std::array::from_fn(|s| ctx.shifts[s].z);
+    let sh = Shifts::of(ctx);
     let consts = LawConsts::<__m256d>::of(&ctx.pp, super::forces::ramp_slope(&ctx.pp));
     let mut worst = (f64::NEG_INFINITY, 0usize);
-    let pad = FAR_SHIFT << SLOT_BITS;
     assert_eq!(entries.len(), pair_i.len());
     let mut g = 0;
     while g < entries.len() {
-        let n = (entries.len() - g).min(4);
-        // (the full groups, all but a strip's last, without a test per lane)
-        let (e, i): ([u32; 4], [u32; 4]) = if n == 4 {
-            (
-                entries[g..g + 4].try_into().unwrap(),
-                pair_i[g..g + 4].try_into().unwrap(),
-            )
-        } else {
-            (
-                std::array::from_fn(|l| if l < n { entries[g + l] } else { pad }),
-                std::array::from_fn(|l| if l < n { pair_i[g + l] } else { 0 }),
-            )
-        };
-        let i: [usize; 4] = i.map(|x| x as usize);
-        let j: [usize; 4] = std::array::from_fn(|l| (e[l] & SLOT_MASK) as usize);
-        let s: [usize; 4] = std::array::from_fn(|l| (e[l] >> SLOT_BITS) as usize);
-
-        let (pix, piy, piz) = gather3(pos, i);
-        let (pjx, pjy, pjz) = gather3(pos, j);
-        let (shx, shy, shz) = (
-            gather1(sx.as_ptr(), s),
-            gather1(sy.as_ptr(), s),
-            gather1(sz.as_ptr(), s),
-        );
-        let dx = _mm256_sub_pd(_mm256_sub_pd(pix, shx), pjx);
-        let dy = _mm256_sub_pd(_mm256_sub_pd(piy, shy), pjy);
-        let dz = _mm256_sub_pd(_mm256_sub_pd(piz, shz), pjz);
-        let ri = gather1(radius, i);
-        let rj = gather1(radius, j);
-        let dist = _mm256_sqrt_pd(norm2([dx, dy, dz]));
+        let grp = Group::<4>::at(entries, pair_i, g);
+        let (d, v0, wi, wj, ri, rj) = gather_pairs(&inp, &sh, grp.i, grp.j, grp.s);
+        let dist = _mm256_sqrt_pd(norm2(d));
         let delta = _mm256_sub_pd(_mm256_add_pd(ri, rj), dist);
-        let (wi, wj) = (gather3(omega, i), gather3(omega, j));
-        let (vi, vj) = (gather3(vel, i), gather3(vel, j));
-        let v0 = [
-            _mm256_sub_pd(vi.0, vj.0),
-            _mm256_sub_pd(vi.1, vj.1),
-            _mm256_sub_pd(vi.2, vj.2),
-        ];
-        let r = law_lanes(
-            [dx, dy, dz],
-            v0,
-            [wi.0, wi.1, wi.2],
-            [wj.0, wj.1, wj.2],
-            ri,
-            rj,
-            delta,
-            dist,
-            &consts,
-        );
-        let ti = lanes(r.ti[0], r.ti[1], r.ti[2]);
-        let tj = lanes(r.tj[0], r.tj[1], r.tj[2]);
-        let f = lanes(r.f[0], r.f[1], r.f[2]);
+        let r = law_lanes(d, v0, wi, wj, ri, rj, delta, dist, &consts);
         let mut dl = [0.0f64; 4];
         _mm256_storeu_pd(dl.as_mut_ptr(), delta);
-        // `out.add(i, f, ti)` then, unless one-sided, `out.add(j, −f, tj)`, lane by lane
-        // (x − y is bitwise x + (−y))
-        for l in 0..n {
-            add_lane(force, i[l], f[l], false);
-            add_lane(torque, i[l], ti[l], false);
-            if e[l] & ONE_SIDED == 0 {
-                add_lane(force, j[l], f[l], true);
-                add_lane(torque, j[l], tj[l], false);
-            }
-            if dl[l] > worst.0 {
-                worst = (dl[l], i[l]);
-            }
-        }
+        let (f, ti, tj) = (lanes3(r.f), lanes3(r.ti), lanes3(r.tj));
+        scatter_quad(out.raw(), &grp, 0, f, ti, tj, dl, &mut worst);
         g += 4;
     }
     worst
 }
 
-/// The f64 part of four pairs of the f32 kernel, as f32 lanes: d = x_i − shift − x_j,
-/// R² − d², r_i, r_j, v_i − v_j, ω_i, ω_j (`forces::pair_law_f32`'s first lines).
+/// The f64 part of four pairs of the f32 kernel ([`gather_pairs`], and R² − d²), as f32
+/// lanes: d, R² − d², r_i, r_j, v_i − v_j, ω_i, ω_j (`forces::pair_law_f32`'s first lines).
 #[inline(always)]
-#[allow(clippy::too_many_arguments)]
 unsafe fn geo4(
-    pos: *const f64,
-    vel: *const f64,
-    omega: *const f64,
-    radius: *const f64,
-    (sx, sy, sz): (&[f64; 10], &[f64; 10], &[f64; 10]),
-    ii: [usize; 4],
-    jj: [usize; 4],
-    ss: [usize; 4],
+    inp: &PairInput,
+    sh: &Shifts,
+    i: [usize; 4],
+    j: [usize; 4],
+    s: [usize; 4],
 ) -> [__m128; 15] {
-    let (pix, piy, piz) = gather3(pos, ii);
-    let (pjx, pjy, pjz) = gather3(pos, jj);
-    let dx = _mm256_sub_pd(_mm256_sub_pd(pix, gather1(sx.as_ptr(), ss)), pjx);
-    let dy = _mm256_sub_pd(_mm256_sub_pd(piy, gather1(sy.as_ptr(), ss)), pjy);
-    let dz = _mm256_sub_pd(_mm256_sub_pd(piz, gather1(sz.as_ptr(), ss)), pjz);
-    let ri = gather1(radius, ii);
-    let rj = gather1(radius, jj);
+    let (d, v0, wi, wj, ri, rj) = gather_pairs(inp, sh, i, j, s);
     let rr = _mm256_add_pd(ri, rj);
-    let d2 = _mm256_add_pd(
-        _mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy)),
-        _mm256_mul_pd(dz, dz),
-    );
-    let qd = _mm256_sub_pd(_mm256_mul_pd(rr, rr), d2);
-    let (vix, viy, viz) = gather3(vel, ii);
-    let (vjx, vjy, vjz) = gather3(vel, jj);
-    let (vx, vy, vz) = (
-        _mm256_sub_pd(vix, vjx),
-        _mm256_sub_pd(viy, vjy),
-        _mm256_sub_pd(viz, vjz),
-    );
-    let wi = gather3(omega, ii);
-    let wj = gather3(omega, jj);
+    let qd = _mm256_sub_pd(_mm256_mul_pd(rr, rr), norm2(d));
     [
-        _mm256_cvtpd_ps(dx),
-        _mm256_cvtpd_ps(dy),
-        _mm256_cvtpd_ps(dz),
+        _mm256_cvtpd_ps(d[0]),
+        _mm256_cvtpd_ps(d[1]),
+        _mm256_cvtpd_ps(d[2]),
         _mm256_cvtpd_ps(qd),
         _mm256_cvtpd_ps(ri),
         _mm256_cvtpd_ps(rj),
-        _mm256_cvtpd_ps(vx),
-        _mm256_cvtpd_ps(vy),
-        _mm256_cvtpd_ps(vz),
-        _mm256_cvtpd_ps(wi.0),
-        _mm256_cvtpd_ps(wi.1),
-        _mm256_cvtpd_ps(wi.2),
-        _mm256_cvtpd_ps(wj.0),
-        _mm256_cvtpd_ps(wj.1),
-        _mm256_cvtpd_ps(wj.2),
+        _mm256_cvtpd_ps(v0[0]),
+        _mm256_cvtpd_ps(v0[1]),
+        _mm256_cvtpd_ps(v0[2]),
+        _mm256_cvtpd_ps(wi[0]),
+        _mm256_cvtpd_ps(wi[1]),
+        _mm256_cvtpd_ps(wi[2]),
+        _mm256_cvtpd_ps(wj[0]),
+        _mm256_cvtpd_ps(wj[1]),
+        _mm256_cvtpd_ps(wj[2]),
     ]
 }
 
@@ -501,110 +543,74 @@ unsafe fn pairs_avx2_f32(
     ctx: &ForceCtx,
     out: Out,
 ) -> (f64, usize) {
-    let (pos, vel, omega, radius) = inp.raw();
-    let (force, torque) = out.raw();
-    let sx: [f64; 10] = std::array::from_fn(|s| ctx.shifts[s].x);
-    let sy: [f64; 10] = std::array::from_fn(|s| ctx.shifts[s].y);
-    let sz: [f64; 10] = std::array::from_fn(|s| ctx.shifts[s].z);
+    let sh = Shifts::of(ctx);
     // (the cap slope clamped to f32's range first, as `forces::xg_f32`)
     let xg = super::forces::xg_f32(super::forces::ramp_slope(&ctx.pp)) as f64;
     let consts = LawConsts::<__m256>::of(&ctx.pp, xg);
     let mut worst = (f64::NEG_INFINITY, 0usize);
-    let pad = FAR_SHIFT << SLOT_BITS;
     assert_eq!(entries.len(), pair_i.len());
     let mut g = 0;
     while g < entries.len() {
-        let n = (entries.len() - g).min(8);
-        let (e, i): ([u32; 8], [u32; 8]) = if n == 8 {
-            (
-                entries[g..g + 8].try_into().unwrap(),
-                pair_i[g..g + 8].try_into().unwrap(),
-            )
-        } else {
-            (
-                std::array::from_fn(|l| if l < n { entries[g + l] } else { pad }),
-                std::array::from_fn(|l| if l < n { pair_i[g + l] } else { 0 }),
-            )
-        };
-        let i: [usize; 8] = i.map(|x| x as usize);
-        let j: [usize; 8] = std::array::from_fn(|l| (e[l] & SLOT_MASK) as usize);
-        let s: [usize; 8] = std::array::from_fn(|l| (e[l] >> SLOT_BITS) as usize);
-        // the f64 part, four lanes at a time: d, R² − d², v_i − v_j, and the f32 conversions
-        let lo = |a: &[usize; 8]| -> [usize; 4] { [a[0], a[1], a[2], a[3]] };
-        let hi = |a: &[usize; 8]| -> [usize; 4] { [a[4], a[5], a[6], a[7]] };
-        let a = geo4(
-            pos,
-            vel,
-            omega,
-            radius,
-            (&sx, &sy, &sz),
-            lo(&i),
-            lo(&j),
-            lo(&s),
+        let grp = Group::<8>::at(entries, pair_i, g);
+        let (i0, j0, s0) = (
+            grp.quad(&grp.i, 0),
+            grp.quad(&grp.j, 0),
+            grp.quad(&grp.s, 0),
         );
-        let b = geo4(
-            pos,
-            vel,
-            omega,
-            radius,
-            (&sx, &sy, &sz),
-            hi(&i),
-            hi(&j),
-            hi(&s),
+        let (i1, j1, s1) = (
+            grp.quad(&grp.i, 1),
+            grp.quad(&grp.j, 1),
+            grp.quad(&grp.s, 1),
         );
-        let f: [__m256; 15] = std::array::from_fn(|m| join_ps(a[m], b[m]));
-        let [dx, dy, dz, qd, ri, rj, v0x, v0y, v0z, wix, wiy, wiz, wjx, wjy, wjz] = f;
-        let dist = _mm256_sqrt_ps(norm2([dx, dy, dz]));
+        let (a, b) = (geo4(&inp, &sh, i0, j0, s0), geo4(&inp, &sh, i1, j1, s1));
+        let [dx, dy, dz, qd, ri, rj, v0x, v0y, v0z, wix, wiy, wiz, wjx, wjy, wjz] = [
+            join_ps(a[0], b[0]),
+            join_ps(a[1], b[1]),
+            join_ps(a[2], b[2]),
+            join_ps(a[3], b[3]),
+            join_ps(a[4], b[4]),
+            join_ps(a[5], b[5]),
+            join_ps(a[6], b[6]),
+            join_ps(a[7], b[7]),
+            join_ps(a[8], b[8]),
+            join_ps(a[9], b[9]),
+            join_ps(a[10], b[10]),
+            join_ps(a[11], b[11]),
+            join_ps(a[12], b[12]),
+            join_ps(a[13], b[13]),
+            join_ps(a[14], b[14]),
+        ];
+        let d = [dx, dy, dz];
+        let dist = _mm256_sqrt_ps(norm2(d));
         let delta = _mm256_div_ps(qd, _mm256_add_ps(_mm256_add_ps(ri, rj), dist));
-        let r = law_lanes(
-            [dx, dy, dz],
-            [v0x, v0y, v0z],
-            [wix, wiy, wiz],
-            [wjx, wjy, wjz],
-            ri,
-            rj,
-            delta,
-            dist,
-            &consts,
-        );
-        let ([f_x, f_y, f_z], [ti_x, ti_y, ti_z], [tj_x, tj_y, tj_z]) = (r.f, r.ti, r.tj);
-        let mut dl = [0.0f32; 8];
-        _mm256_storeu_ps(dl.as_mut_ptr(), delta);
-        macro_rules! scatter {
-            ($h:literal) => {{
-                let f = lanes(half_pd::<$h>(f_x), half_pd::<$h>(f_y), half_pd::<$h>(f_z));
-                let ti = lanes(
-                    half_pd::<$h>(ti_x),
-                    half_pd::<$h>(ti_y),
-                    half_pd::<$h>(ti_z),
-                );
-                let tj = lanes(
-                    half_pd::<$h>(tj_x),
-                    half_pd::<$h>(tj_y),
-                    half_pd::<$h>(tj_z),
-                );
-                for l in 0..4 {
-                    let m = 4 * $h + l;
-                    if m >= n {
-                        break;
-                    }
-                    add_lane(force, i[m], f[l], false);
-                    add_lane(torque, i[m], ti[l], false);
-                    if e[m] & ONE_SIDED == 0 {
-                        add_lane(force, j[m], f[l], true);
-                        add_lane(torque, j[m], tj[l], false);
-                    }
-                    if dl[m] as f64 > worst.0 {
-                        worst = (dl[m] as f64, i[m]);
-                    }
-                }
-            }};
-        }
-        scatter!(0);
-        if n > 4 {
-            scatter!(1);
+        let (v0, wi, wj) = ([v0x, v0y, v0z], [wix, wiy, wiz], [wjx, wjy, wjz]);
+        let r = law_lanes(d, v0, wi, wj, ri, rj, delta, dist, &consts);
+        scatter_half::<0>(out.raw(), &grp, &r, delta, &mut worst);
+        if grp.n > 4 {
+            scatter_half::<1>(out.raw(), &grp, &r, delta, &mut worst);
         }
         g += 8;
     }
     worst
+}
+
+/// The f32 kernel's lanes `4H ..` back in f64, added as [`scatter_quad`] does.
+#[inline(always)]
+unsafe fn scatter_half<const H: i32>(
+    out: (*mut f64, *mut f64),
+    grp: &Group<8>,
+    r: &LawLanes<__m256>,
+    delta: __m256,
+    worst: &mut (f64, usize),
+) {
+    let mut dl = [0.0f64; 4];
+    _mm256_storeu_pd(dl.as_mut_ptr(), half_pd::<H>(delta));
+    let (f, ti, tj) = (half3::<H>(r.f), half3::<H>(r.ti), half3::<H>(r.tj));
+    scatter_quad(out, grp, H as usize, f, ti, tj, dl, worst);
+}
+
+/// Lanes `4H ..` of f32 (x, y, z) registers, in f64 and lane-major ([`lanes`]).
+#[inline(always)]
+unsafe fn half3<const H: i32>([x, y, z]: [__m256; 3]) -> [__m256d; 4] {
+    lanes(half_pd::<H>(x), half_pd::<H>(y), half_pd::<H>(z))
 }
