@@ -371,13 +371,16 @@ fn pair_precision<'de, D: serde::Deserializer<'de>>(
 ) -> Result<crate::medium::dem::PairPrecision, D::Error> {
     use crate::medium::dem::PairPrecision;
     let v = toml::Value::deserialize(d)?;
-    match v.as_str() {
-        Some("f64") => Ok(PairPrecision::F64),
-        Some("f32") => Ok(PairPrecision::F32),
-        _ => Err(serde::de::Error::custom(format!(
-            "medium.pair_precision = {v}: must be \"f64\" or \"f32\""
-        ))),
-    }
+    let all = PairPrecision::ALL;
+    all.into_iter()
+        .find(|p| v.as_str() == Some(p.name()))
+        .ok_or_else(|| {
+            let names: Vec<String> = all.iter().map(|p| format!("\"{}\"", p.name())).collect();
+            serde::de::Error::custom(format!(
+                "medium.pair_precision = {v}: must be {}",
+                names.join(" or ")
+            ))
+        })
 }
 
 fn default_verlet_skin() -> f64 {

@@ -52,10 +52,7 @@ impl std::fmt::Display for BenchReport {
              steps with the drift fused into the force pass {} ({} redone)",
             self.particles,
             self.threads,
-            match self.precision {
-                PairPrecision::F64 => "f64",
-                PairPrecision::F32 => "f32",
-            },
+            self.precision.name(),
             self.segment_rates.len(),
             self.steps,
             self.wall_s,

@@ -48,22 +48,25 @@ pub struct OverlapMax {
 /// torques go back to f64 before they are summed, and the reaction on `j` is the exact
 /// negative of the force on `i`, so momentum balances as in f64. Walls and the coupling stay
 /// f64.
-#[derive(
-    Clone,
-    Copy,
-    Debug,
-    Default,
-    PartialEq,
-    Eq,
-    serde::Serialize,
-    serde::Deserialize,
-    clap::ValueEnum,
-)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, clap::ValueEnum)]
 #[serde(rename_all = "lowercase")]
 pub enum PairPrecision {
     #[default]
     F64,
     F32,
+}
+
+impl PairPrecision {
+    /// Every precision, in the order the scene's error lists them.
+    pub const ALL: [PairPrecision; 2] = [PairPrecision::F64, PairPrecision::F32];
+
+    /// The name in scenes and on the command line ("f64", "f32").
+    pub fn name(self) -> &'static str {
+        match self {
+            PairPrecision::F64 => "f64",
+            PairPrecision::F32 => "f32",
+        }
+    }
 }
 
 /// Inputs of the force loop that are not particle arrays.

@@ -358,10 +358,11 @@ impl<const N: usize> Group<N> {
         }
     }
 
-    /// Lanes `4q .. 4q + 4` of `a` (one of this group's slot arrays).
+    /// The slots `i`, `j` and shifts `s` of lanes `4q .. 4q + 4`.
     #[inline(always)]
-    fn quad(&self, a: &[usize; N], q: usize) -> [usize; 4] {
-        [a[4 * q], a[4 * q + 1], a[4 * q + 2], a[4 * q + 3]]
+    fn quad(&self, q: usize) -> ([usize; 4], [usize; 4], [usize; 4]) {
+        let four = |a: &[usize; N]| [a[4 * q], a[4 * q + 1], a[4 * q + 2], a[4 * q + 3]];
+        (four(&self.i), four(&self.j), four(&self.s))
     }
 }
 
@@ -552,16 +553,7 @@ unsafe fn pairs_avx2_f32(
     let mut g = 0;
     while g < entries.len() {
         let grp = Group::<8>::at(entries, pair_i, g);
-        let (i0, j0, s0) = (
-            grp.quad(&grp.i, 0),
-            grp.quad(&grp.j, 0),
-            grp.quad(&grp.s, 0),
-        );
-        let (i1, j1, s1) = (
-            grp.quad(&grp.i, 1),
-            grp.quad(&grp.j, 1),
-            grp.quad(&grp.s, 1),
-        );
+        let ((i0, j0, s0), (i1, j1, s1)) = (grp.quad(0), grp.quad(1));
         let (a, b) = (geo4(&inp, &sh, i0, j0, s0), geo4(&inp, &sh, i1, j1, s1));
         let [dx, dy, dz, qd, ri, rj, v0x, v0y, v0z, wix, wiy, wiz, wjx, wjy, wjz] = [
             join_ps(a[0], b[0]),
