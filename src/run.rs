@@ -323,4 +323,10 @@ fn fill(
     .chain(sim.medium().stage_seconds())
     .map(|(k, v)| (k.to_string(), v))
     .collect();
+    summary.medium_work = sim
+        .medium()
+        .work_counts()
+        .into_iter()
+        .map(|(k, v)| (k.to_string(), v))
+        .collect();
 }

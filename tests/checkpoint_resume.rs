@@ -6,7 +6,7 @@
 //! mid-cycle at 1 and 2 DEM threads, and for an RFT run; and through the CLI, a run killed
 //! with SIGKILL at a random (seeded) moment, or stopped with Ctrl-C (SIGINT), leaves a readable
 //! checkpoint from which `sandswim resume` ends with the same `timeseries.csv` (byte for byte)
-//! and `summary.json` (all but the wall-time fields) as the uninterrupted run.
+//! and `summary.json` (all but the wall-time fields and the medium's work counts) as the uninterrupted run.
 
 use sandswim::checkpoint::Checkpoint;
 use sandswim::math::Vector;
@@ -257,8 +257,9 @@ fn finish(child: std::process::Child) -> (bool, String) {
     )
 }
 
-/// summary.json without the fields that measure wall time.
-fn summary_without_wall(dir: &Path) -> serde_json::Value {
+/// summary.json without the fields that measure this process's work: wall time, and the
+/// medium's work counts (a resumed run counts from its resume, and rebuilds its close list).
+fn summary_without_process_work(dir: &Path) -> serde_json::Value {
     let text = std::fs::read_to_string(dir.join("summary.json")).unwrap();
     let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
     let m = v.as_object_mut().unwrap();
@@ -267,10 +268,18 @@ fn summary_without_wall(dir: &Path) -> serde_json::Value {
         "wall_s_per_sim_s",
         "particle_steps_per_s",
         "profile_s",
+        "medium_work",
     ] {
         assert!(m.remove(k).is_some(), "no {k}");
     }
     v
+}
+
+/// summary.json's `medium_work`.
+fn medium_work(dir: &Path) -> serde_json::Value {
+    let text = std::fs::read_to_string(dir.join("summary.json")).unwrap();
+    let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    v["medium_work"].clone()
 }
 
 /// Every file in `dir/frames/` (name and bytes), sorted; empty without frames.
@@ -330,8 +339,16 @@ fn stopped_and_resumed(
     let full_s = t0.elapsed();
     let want_csv = std::fs::read(full.join("timeseries.csv")).unwrap();
     let want_frames = frames_of(&full);
-    let want_summary = summary_without_wall(&full);
+    let want_summary = summary_without_process_work(&full);
     assert_eq!(want_summary["completed"], true);
+    let steps = want_summary["steps"].as_u64().unwrap();
+    // (DEM only: the other media report no work counts)
+    let dem = !medium_work(&full).as_object().unwrap().is_empty();
+    if dem {
+        let work = medium_work(&full);
+        assert_eq!(work["steps"].as_u64(), Some(steps), "{work}");
+        assert!(work["neighbour_rebuilds"].as_u64() >= Some(1), "{work}");
+    }
 
     let mut rng = sandswim::medium::dem::particles::SplitMix64::new(seed);
     for k in 0..tries {
@@ -367,7 +384,7 @@ fn stopped_and_resumed(
         );
         if signal == "INT" && !ran {
             assert!(err.contains("interrupted"), "{err}");
-            let s = summary_without_wall(&out);
+            let s = summary_without_process_work(&out);
             assert_eq!(s["completed"], false);
             assert_eq!(
                 s["steps"].as_u64(),
@@ -382,7 +399,12 @@ fn stopped_and_resumed(
             "timeseries.csv differs after {signal} at step {} and resume",
             c.steps
         );
-        assert_eq!(summary_without_wall(&out), want_summary);
+        assert_eq!(summary_without_process_work(&out), want_summary);
+        if dem {
+            // the medium's work counts are the resumed process's: the steps after the checkpoint
+            let work = medium_work(&out);
+            assert_eq!(work["steps"].as_u64(), Some(steps - c.steps), "{work}");
+        }
         assert!(
             frames_of(&out) == want_frames,
             "frames differ after {signal} and resume"

@@ -110,6 +110,12 @@ pub trait Medium: Send {
         Vec::new()
     }
 
+    /// Counts of the medium's own work done by this process (for the run's summary), e.g.
+    /// DEM's neighbour rebuilds; a resumed run counts from its resume, like its timers.
+    fn work_counts(&self) -> Vec<(&'static str, u64)> {
+        Vec::new()
+    }
+
     /// Appends the medium's dynamic state to a checkpoint (nothing for stateless media: vacuum,
     /// floor and RFT compute each step's wrenches from the link states alone); wall-time
     /// counters are written as 0 unless `timers`.

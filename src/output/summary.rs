@@ -51,4 +51,8 @@ pub struct Summary {
     /// Wall seconds per stage of the step (see `sim::StageSeconds`) plus the medium's own
     /// sub-stages (DEM: `coupling`).
     pub profile_s: std::collections::BTreeMap<String, f64>,
+    /// The medium's work by kind, done by this process (DEM: neighbour rebuilds, close-list
+    /// filters, fused steps, activity updates; see `DemWorld::work_counts`); empty for
+    /// media without such work. Like `profile_s`, a resumed run counts from its resume.
+    pub medium_work: std::collections::BTreeMap<String, u64>,
 }

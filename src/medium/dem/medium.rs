@@ -28,6 +28,11 @@ pub struct DemMedium {
     last: CouplingStats,
     /// Wall seconds spent in the robot–particle coupling.
     coupling_s: f64,
+    /// The world's work counts when this process took it over (zero, or a checkpoint's):
+    /// [`Medium::work_counts`] reports this process's work.
+    counts_at_start: Vec<(&'static str, u64)>,
+    /// Steps advanced by this process.
+    steps_here: u64,
 }
 
 impl DemMedium {
@@ -43,6 +48,8 @@ impl DemMedium {
             first: true,
             last: CouplingStats::default(),
             coupling_s: 0.0,
+            counts_at_start: Vec::new(),
+            steps_here: 0,
         })
     }
 
@@ -109,6 +116,7 @@ impl Medium for DemMedium {
                  the DEM step must equal the scene's time.dt_s"
             )));
         }
+        self.steps_here += 1;
         let regions = &self.coupler.regions;
         self.world.in_pool(|w| w.drift_and_forces(Some(regions)))
     }
@@ -142,6 +150,18 @@ impl Medium for DemMedium {
         vec![("coupling", self.coupling_s)]
     }
 
+    fn work_counts(&self) -> Vec<(&'static str, u64)> {
+        let now = self.world.work_counts();
+        let base = &self.counts_at_start;
+        let since_start = now.into_iter().map(|(k, v)| {
+            let b = base.iter().find(|(bk, _)| *bk == k).map_or(0, |&(_, b)| b);
+            (k, v - b)
+        });
+        std::iter::once(("steps", self.steps_here))
+            .chain(since_start)
+            .collect()
+    }
+
     fn save_state(&self, w: &mut Vec<u8>, timers: bool) {
         use crate::binio::Writer;
         w.put_u8(self.first as u8);
@@ -170,7 +190,9 @@ impl Medium for DemMedium {
             let hi = v(r.vec3().ok_or_else(bad)?);
             self.coupler.regions.push((lo, hi));
         }
-        self.world.restore_state(r)
+        self.world.restore_state(r)?;
+        self.counts_at_start = self.world.work_counts();
+        Ok(())
     }
 
     fn particle_frame(&self) -> Option<String> {

@@ -162,6 +162,9 @@ pub struct DemWorld {
     anchor: Vec<Vector>,
     /// Steps since the last activity update.
     since_activity: u32,
+    /// Activity updates so far, and the rebuilds they made (those that froze or woke one).
+    activity_updates: u64,
+    activity_rebuilds: u64,
     /// Frozen particles (ids) that received an external force: woken at the next update.
     touched_frozen: Vec<u32>,
     /// Body contacts with frozen particles so far (each is one step of a lost force).
@@ -266,6 +269,8 @@ impl DemWorld {
             time: 0.0,
             step: 0,
             rebuilds: 0,
+            activity_updates: 0,
+            activity_rebuilds: 0,
             ke_ref: 0.0,
             last_overlap: OverlapMax::default(),
             r_min: p_r_min,
@@ -633,6 +638,7 @@ impl DemWorld {
         }
         let elapsed = self.since_activity as f64 * self.dt;
         self.since_activity = 0;
+        self.activity_updates += 1;
         let n = self.p.len();
         let mut wake = vec![false; n];
         for id in self.touched_frozen.drain(..) {
@@ -690,6 +696,7 @@ impl DemWorld {
         }
         if changed {
             self.frozen_in_place = false;
+            self.activity_rebuilds += 1;
             self.rebuild()?;
         }
         Ok(())
@@ -875,6 +882,21 @@ impl DemWorld {
         } else {
             self.active_sum / self.step as f64
         }
+    }
+
+    /// How much list and activity work the world has done so far, by kind (for a run's
+    /// summary: what a step's cost is made of).
+    pub fn work_counts(&self) -> Vec<(&'static str, u64)> {
+        vec![
+            ("neighbour_rebuilds", self.rebuilds),
+            ("rebuilds_sorting_active_slots_only", self.partial_rebuilds),
+            ("rebuilds_for_activity", self.activity_rebuilds),
+            ("close_list_filters", self.close_filters),
+            ("steps_fused", self.fused_steps),
+            ("steps_fused_redone", self.fused_redos),
+            ("activity_updates", self.activity_updates),
+            ("frozen_contacts", self.frozen_contacts),
+        ]
     }
 
     /// Body contacts that found a frozen particle (its force for that step was dropped and
