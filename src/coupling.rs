@@ -14,12 +14,14 @@
 //! (`point1`, lever arm r − δ for the sphere, as for a wall), and the relative velocity is the
 //! sphere's material point minus the link's material point there (ω×r on both sides).
 //!
-//! The force on the sphere goes to [`DemWorld::add_force_at`]; the reaction −f at the same
-//! point goes into the link's [`Wrench`] (torque about the link COM). Equal, opposite and
-//! collinear, so the coupling conserves linear and angular momentum exactly.
+//! The force on the sphere goes to the world as [`DemWorld::add_force_at`] adds it (its slot
+//! and torque found during the parallel scan by [`DemWorld::force_at`], added afterwards by
+//! [`DemWorld::apply_force_at`]); the reaction −f at the same point goes into the link's
+//! [`Wrench`] (torque about the link COM). Equal, opposite and collinear, so the coupling
+//! conserves linear and angular momentum exactly.
 //!
 //! Deterministic: links, shapes in their order; the contacts of each shape applied in particle
-//! id order.
+//! id order, whichever thread found them (each shape's box is scanned in parts, in parallel).
 //!
 //! Tunnelling watch: every candidate sphere's speed relative to the link's material point at
 //! its centre, times dt, is compared with the shape's thinnest dimension
@@ -28,7 +30,7 @@
 //! exceeds the watchdog's `max_tunnel_fraction` (see `dem::watchdog`).
 
 use crate::math::{Pose, Vector};
-use crate::medium::dem::{hertz_coulomb_force, DemWorld, PairParams, ParticleView};
+use crate::medium::dem::{hertz_coulomb_force, DemWorld, ForceAt, PairParams, ParticleView};
 use crate::medium::{LinkShapes, LinkState, Wrench};
 use parry3d_f64::query;
 use parry3d_f64::shape::{Ball, Shape};
@@ -147,19 +149,29 @@ pub fn contact_force(
     f_n + f_t
 }
 
-/// What one link shape found in a coupling pass (buffers reused between passes).
+/// What one part of a link shape's box found in a coupling pass (buffers reused between
+/// passes).
 #[derive(Default)]
 struct ShapeScan {
-    /// (particle id, force on the particle, contact point), sorted by particle id.
-    contacts: Vec<(u32, Vector, Vector)>,
+    /// The force on each touching particle (as the world will add it) and the contact
+    /// point, sorted by particle id.
+    contacts: Vec<(ForceAt, Vector)>,
     max_overlap_ratio: f64,
     tunnel: Option<TunnelCandidate>,
 }
 
+/// Each shape's box is scanned in this many parts (blocks of grid rows), so that the seven
+/// segments of a robot split evenly over the threads (7 jobs on 2 threads leave one idle an
+/// eighth of the time). Any count gives the same contacts, merged and sorted by id.
+const PARTS_PER_SHAPE: usize = 2;
+
 /// Reusable buffers for [`couple`].
 #[derive(Default)]
 pub struct Coupler {
+    /// `PARTS_PER_SHAPE` scans per shape, shape by shape.
     scans: Vec<ShapeScan>,
+    /// One shape's contacts from all its parts, sorted by particle id.
+    merged: Vec<(ForceAt, Vector)>,
     /// Thinnest dimension of each link's shapes (filled on the first pass).
     thinnest: Vec<Vec<f64>>,
     /// AABBs of every link shape in the last pass (the DEM's active region follows them).
@@ -170,9 +182,10 @@ impl Coupler {
     /// Finds every sphere–shape contact, adds the forces to the particles and the reactions
     /// to `out` (one wrench per link), and reports the pass.
     ///
-    /// The shapes are scanned in parallel on the world's threads (the scan only reads the
-    /// world); the forces are then applied serially in shape order and, within a shape, in
-    /// particle-id order, so the sums are bitwise the same for any thread count.
+    /// The shapes are scanned in parallel on the world's threads, in parts (the scan only
+    /// reads the world, and finds each force's slot and torque as `add_force_at` would); the
+    /// forces are then applied serially in shape order and, within a shape, in particle-id
+    /// order, so the sums are bitwise the same for any thread count.
     pub fn couple(
         &mut self,
         world: &mut DemWorld,
@@ -202,7 +215,8 @@ impl Coupler {
                 (0..ls.shapes.len()).map(move |si| (li, si, link.pose * ls.shapes[si].0))
             })
             .collect();
-        self.scans.resize_with(jobs.len(), ShapeScan::default);
+        self.scans
+            .resize_with(jobs.len() * PARTS_PER_SHAPE, ShapeScan::default);
         self.regions.clear();
         for &(li, si, pose) in &jobs {
             let aabb = shapes[li].shapes[si].1.compute_aabb(&pose);
@@ -212,7 +226,8 @@ impl Coupler {
         let thinnest = &self.thinnest;
         let regions = &self.regions;
         let w: &DemWorld = world;
-        let scan = |(k, sc): (usize, &mut ShapeScan)| {
+        let scan = |(j, sc): (usize, &mut ShapeScan)| {
+            let (k, part) = (j / PARTS_PER_SHAPE, j % PARTS_PER_SHAPE);
             let (li, si, pose) = jobs[k];
             scan_shape(
                 w,
@@ -222,6 +237,7 @@ impl Coupler {
                 shapes[li].shapes[si].1.as_ref(),
                 thinnest[li][si],
                 regions[k],
+                (part, PARTS_PER_SHAPE),
                 dt,
                 law,
                 sc,
@@ -235,15 +251,30 @@ impl Coupler {
             None => self.scans.iter_mut().enumerate().for_each(scan),
         }
         let mut stats = CouplingStats::default();
-        for (&(li, _, _), sc) in jobs.iter().zip(&self.scans) {
-            for &(id, f, point) in &sc.contacts {
-                world.add_force_at(id, f, point);
-                out[li].add_force_at(-f, point, links[li].com);
-                stats.force_on_particles += f;
+        let parts = self.scans.chunks(PARTS_PER_SHAPE);
+        for (&(li, _, _), parts) in jobs.iter().zip(parts) {
+            let merged = &mut self.merged;
+            merged.clear();
+            let mut tunnel: Option<TunnelCandidate> = None;
+            for sc in parts {
+                merged.extend_from_slice(&sc.contacts);
+                stats.max_overlap_ratio = stats.max_overlap_ratio.max(sc.max_overlap_ratio);
+                if let Some(c) = sc.tunnel {
+                    if tunnel.is_none_or(|t| c.worse_or_tied_lower_id(&t)) {
+                        tunnel = Some(c);
+                    }
+                }
             }
-            stats.contacts += sc.contacts.len();
-            stats.max_overlap_ratio = stats.max_overlap_ratio.max(sc.max_overlap_ratio);
-            if let Some(c) = sc.tunnel {
+            // applied in id order (a particle is found once per shape), whatever the grid's
+            // slot order: the parts come sorted, and a stable sort merges their runs
+            merged.sort_by_key(|(t, _)| t.id);
+            for (t, point) in merged.iter() {
+                world.apply_force_at(t);
+                out[li].add_force_at(-t.force(), *point, links[li].com);
+                stats.force_on_particles += t.force();
+            }
+            stats.contacts += merged.len();
+            if let Some(c) = tunnel {
                 // the first worst in shape order, as one serial pass would find it
                 if stats.tunnel.is_none_or(|t| c.worse_than(&t)) {
                     stats.tunnel = Some(c);
@@ -254,9 +285,9 @@ impl Coupler {
     }
 }
 
-/// One shape's part of [`Coupler::couple`]: its candidates (in the grid's order), their
-/// contacts and forces (then sorted by particle id), its worst tunnelling candidate (ties to
-/// the lower id).
+/// One shape's part of [`Coupler::couple`], for part `part` of its box (see
+/// [`DemWorld::for_each_in_aabb_part`]): its candidates (in the grid's order), their contacts
+/// and forces (sorted by particle id), its worst tunnelling candidate (ties to the lower id).
 #[allow(clippy::too_many_arguments)]
 fn scan_shape(
     world: &DemWorld,
@@ -266,6 +297,7 @@ fn scan_shape(
     shape: &dyn Shape,
     thinnest: f64,
     (lo, hi): (Vector, Vector),
+    part: (usize, usize),
     dt: f64,
     law: &PairParams,
     sc: &mut ShapeScan,
@@ -277,7 +309,7 @@ fn scan_shape(
     // shape's local AABB (by more than 1 nm, against rounding) is clear of the shape, and the
     // exact query is skipped for it. (Each candidate is handled as the query yields it.)
     let local = shape.compute_local_aabb();
-    world.for_each_in_aabb(lo, hi, |p| {
+    world.for_each_in_aabb_part(lo, hi, part, |p| {
         let p = &p;
         let rel_speed = (p.vel - link.point_velocity(p.pos)).length();
         let x = pose.inverse_transform_point(p.pos);
@@ -304,11 +336,11 @@ fn scan_shape(
             return;
         };
         let f = contact_force(&c, p, link, law);
-        sc.contacts.push((p.id, f, c.point));
+        sc.contacts
+            .push((world.force_at(p.id, f, c.point), c.point));
         sc.max_overlap_ratio = sc.max_overlap_ratio.max(c.delta / p.radius);
     });
-    // applied in id order (a particle is found once per shape), whatever the grid's slot order
-    sc.contacts.sort_unstable_by_key(|c| c.0);
+    sc.contacts.sort_unstable_by_key(|(t, _)| t.id);
 }
 
 /// Ids of the particles of `world` that overlap any link shape (sorted, no duplicates).

@@ -1,5 +1,5 @@
 //! The API the robot coupling uses: AABB queries (with periodic images) must return exactly the
-//! particles a brute-force scan finds, and an external force added between force computation
+//! particles a brute-force scan finds, also when split into parts, and an external force added between force computation
 //! and the second half kick must act as F = m·a (velocity Verlet with a constant force is exact).
 
 use sandswim::math::Vector;
@@ -42,6 +42,23 @@ fn aabb_query_matches_brute_force_including_periodic_images() {
         for (g, h) in got.iter().zip(&want) {
             assert_eq!(g.0, h.0);
             assert!((g.1 - h.1).length() < 1e-12);
+        }
+        // the query in parts (for threads) makes the same calls, each once, in any count of
+        // parts, including more parts than the box has rows of grid columns
+        for parts in [1, 2, 3, 64] {
+            let mut split: Vec<(u32, [u64; 3])> = Vec::new();
+            for k in 0..parts {
+                w.for_each_in_aabb_part(lo, hi, (k, parts), |p| {
+                    split.push((p.id, p.pos.to_array().map(f64::to_bits)))
+                });
+            }
+            split.sort();
+            let mut whole: Vec<(u32, [u64; 3])> = got
+                .iter()
+                .map(|g| (g.0, g.1.to_array().map(f64::to_bits)))
+                .collect();
+            whole.sort();
+            assert!(split == whole, "{parts} parts: not the whole query's calls");
         }
     }
 }

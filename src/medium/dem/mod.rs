@@ -114,6 +114,23 @@ impl DemConfig {
     }
 }
 
+/// A force on a particle at a point, as [`DemWorld::add_force_at`] adds it.
+#[derive(Clone, Copy, Debug)]
+pub struct ForceAt {
+    pub id: u32,
+    slot: u32,
+    frozen: bool,
+    force: Vector,
+    torque: Vector,
+}
+
+impl ForceAt {
+    /// The force (N).
+    pub fn force(&self) -> Vector {
+        self.force
+    }
+}
+
 /// The DEM particle world.
 pub struct DemWorld {
     cfg: DemConfig,
@@ -558,16 +575,39 @@ impl DemWorld {
     /// Adds force `f` acting at world point `at` (e.g. a body contact point) to particle `id`
     /// (nothing for a frozen particle, which is woken at the next step).
     pub fn add_force_at(&mut self, id: u32, f: Vector, at: Vector) {
-        let s = self.p.slot_of[id as usize] as usize;
-        if self.p.frozen[s] {
-            self.touch_frozen(id);
-            return;
-        }
+        let t = self.force_at(id, f, at);
+        self.apply_force_at(&t);
+    }
+
+    /// What [`add_force_at`](Self::add_force_at) would add, found without changing the
+    /// world (so that callers can find many in parallel, then apply them in order with
+    /// [`apply_force_at`](Self::apply_force_at): the same bits).
+    pub fn force_at(&self, id: u32, f: Vector, at: Vector) -> ForceAt {
+        let slot = self.p.slot_of[id as usize];
+        let s = slot as usize;
         // lever from the centre to the image of `at` nearest the particle
         let pos = self.p.pos[s];
         let r = self.nearest_image(at, pos);
-        self.p.force[s] += f;
-        self.p.torque[s] += (r - pos).cross(f);
+        ForceAt {
+            id,
+            slot,
+            frozen: self.p.frozen[s],
+            force: f,
+            torque: (r - pos).cross(f),
+        }
+    }
+
+    /// Applies a [`force_at`](Self::force_at) found since the last change of slots or
+    /// activity (a neighbour rebuild).
+    #[inline]
+    pub fn apply_force_at(&mut self, t: &ForceAt) {
+        if t.frozen {
+            self.touch_frozen(t.id);
+            return;
+        }
+        let s = t.slot as usize;
+        self.p.force[s] += t.force;
+        self.p.torque[s] += t.torque;
     }
 
     /// Ends a step: the second half kick is owed to the next [`begin_step`](Self::begin_step)

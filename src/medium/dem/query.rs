@@ -33,7 +33,22 @@ impl DemWorld {
     /// box centre where the box spans a whole periodic length). The order of the calls is the
     /// grid's (z-columns); callers that need another sort.
     /// Uses the grid of the last rebuild; particles moved less than skin/2 since.
-    pub fn for_each_in_aabb(&self, lo: Vector, hi: Vector, mut f: impl FnMut(ParticleView)) {
+    pub fn for_each_in_aabb(&self, lo: Vector, hi: Vector, f: impl FnMut(ParticleView)) {
+        self.for_each_in_aabb_part(lo, hi, (0, 1), f)
+    }
+
+    /// Part `k` of `parts` of [`for_each_in_aabb`](Self::for_each_in_aabb) (`part` =
+    /// `(k, parts)`): the calls for the k-th of `parts` blocks of the box's rows of grid
+    /// columns (along y). Each particle is in one column, so the parts together make exactly
+    /// the calls of the whole, each once: a box can be scanned by several threads.
+    pub fn for_each_in_aabb_part(
+        &self,
+        lo: Vector,
+        hi: Vector,
+        (k, parts): (usize, usize),
+        mut f: impl FnMut(ParticleView),
+    ) {
+        assert!(k < parts, "part {k} of {parts}");
         let rmax = 0.5 * self.grid_min_cell_diameter();
         let margin = rmax + 0.5 * self.skin;
         let c = &self.cfg.container;
@@ -68,7 +83,10 @@ impl DemWorld {
         let (z0, z1) = (range[2].0 as usize, range[2].1 as usize);
         let n = [g.n[0] as i64, g.n[1] as i64];
         let nc = g.cell_count();
-        for y in range[1].0..=range[1].1 {
+        let rows = (range[1].1 - range[1].0 + 1) as usize;
+        let (y0, y1) = (rows * k / parts, rows * (k + 1) / parts);
+        let (y0, y1) = (range[1].0 + y0 as i64, range[1].0 + y1 as i64);
+        for y in y0..y1 {
             for x in range[0].0..=range[0].1 {
                 let (xu, yu) = (x.rem_euclid(n[0]), y.rem_euclid(n[1]));
                 // whole boxes to go back by, as `nearest_image`'s rounded quotient
