@@ -8,8 +8,9 @@
 //! faster than 1 mm/s at any instant, up to 5 cm/s, but these are µm-sized vibrations about
 //! fixed places. A grain that flows moves by a sizeable fraction of its diameter.
 //!
-//! Every `update_every_steps` steps, particle by particle (slot order, serial: the rules read
-//! only the state, so the result does not depend on the thread count), with each particle's
+//! Every `update_every_steps` steps, particle by particle (slot order, serial; the distance
+//! test to the region boxes runs on the threads first: the rules read only the state, so the
+//! result does not depend on the thread count), with each particle's
 //! *anchor* (its position when it last moved):
 //! * **moving**: displaced more than `sleep_displacement_m` from its anchor → the anchor moves
 //!   to it, its rest timer restarts, and it wakes its frozen neighbours (listed within the

@@ -702,18 +702,9 @@ impl DemWorld {
             }
         }
         let mut changed = false;
-        let c = &self.cfg.container;
-        let period = [0, 1].map(|k| c.periodic[k].then_some(c.size[k]));
-        let hull = activity::RegionHull::of(regions, period);
-        for (s, wake_s) in wake.iter().enumerate() {
+        let near_box = self.near_regions(regions, a.wake_distance_m);
+        for (s, (wake_s, &near)) in wake.iter().zip(&near_box).enumerate() {
             let x = self.p.pos[s];
-            let reach = a.wake_distance_m + self.p.radius[s];
-            let beyond = hull.as_ref().is_none_or(|h| h.surely_beyond(x, reach));
-            let near = !beyond
-                && regions.iter().any(|&(lo, hi)| {
-                    let xi = self.nearest_image(x, 0.5 * (lo + hi));
-                    crate::math::box_distance2(xi, lo, hi) <= reach * reach
-                });
             let id = self.p.id[s] as usize;
             if self.p.frozen[s] {
                 if near || *wake_s {
@@ -740,6 +731,40 @@ impl DemWorld {
             self.rebuild()?;
         }
         Ok(())
+    }
+
+    /// For each slot, whether its sphere is within `wake` of a region box (nearest periodic
+    /// image). The costly part of an activity update, and it only reads the world: on the
+    /// world's threads, in chunks (the same answers for any thread count).
+    fn near_regions(&self, regions: &[(Vector, Vector)], wake: f64) -> Vec<bool> {
+        let c = &self.cfg.container;
+        let period = [0, 1].map(|k| c.periodic[k].then_some(c.size[k]));
+        let hull = activity::RegionHull::of(regions, period);
+        let near = |s: usize| {
+            let x = self.p.pos[s];
+            let reach = wake + self.p.radius[s];
+            let beyond = hull.as_ref().is_none_or(|h| h.surely_beyond(x, reach));
+            !beyond
+                && regions.iter().any(|&(lo, hi)| {
+                    let xi = self.nearest_image(x, 0.5 * (lo + hi));
+                    crate::math::box_distance2(xi, lo, hi) <= reach * reach
+                })
+        };
+        let mut out = vec![false; self.p.len()];
+        const CHUNK: usize = 4096;
+        let fill = |(k, chunk): (usize, &mut [bool])| {
+            for (i, o) in chunk.iter_mut().enumerate() {
+                *o = near(k * CHUNK + i);
+            }
+        };
+        match self.pool.as_deref() {
+            Some(pool) => pool.install(|| {
+                use rayon::prelude::*;
+                out.par_chunks_mut(CHUNK).enumerate().for_each(fill)
+            }),
+            None => out.chunks_mut(CHUNK).enumerate().for_each(fill),
+        }
+        out
     }
 
     /// Appends the world's dynamic state to `w` for a checkpoint (see `crate::checkpoint`):
