@@ -6,7 +6,8 @@
 //! mid-cycle at 1 and 2 DEM threads, and for an RFT run; and through the CLI, a run killed
 //! with SIGKILL at a random (seeded) moment, or stopped with Ctrl-C (SIGINT), leaves a readable
 //! checkpoint from which `sandswim resume` ends with the same `timeseries.csv` (byte for byte)
-//! and `summary.json` (all but the wall-time fields and the medium's work counts) as the uninterrupted run.
+//! and `summary.json` (all but the wall-time fields and the medium's work counts) as the
+//! uninterrupted run.
 
 use sandswim::checkpoint::Checkpoint;
 use sandswim::math::Vector;

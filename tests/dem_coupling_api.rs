@@ -1,6 +1,7 @@
 //! The API the robot coupling uses: AABB queries (with periodic images) must return exactly the
-//! particles a brute-force scan finds, also when split into parts, and an external force added between force computation
-//! and the second half kick must act as F = m·a (velocity Verlet with a constant force is exact).
+//! particles a brute-force scan finds, also when split into parts, and an external force
+//! added between force computation and the second half kick must act as F = m·a (velocity
+//! Verlet with a constant force is exact).
 
 use sandswim::math::Vector;
 use sandswim::medium::dem::bench::reference_bed;
