@@ -22,6 +22,10 @@ use rayon::prelude::*;
 /// Shift code of the padding lanes: 1 km away, so the pair never touches.
 pub const FAR_SHIFT: u32 = 9;
 
+/// Shift code of an unshifted pair (`Container::shifts`' index 4, exactly +0 in each
+/// component, so `x − shift` is `x` bit for bit).
+pub const NO_SHIFT: u32 = 4;
+
 /// The shift table of a container with the padding shift appended.
 pub fn shift_table(c: &Container) -> [Vector; 10] {
     let s = c.shifts();

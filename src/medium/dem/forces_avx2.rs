@@ -7,6 +7,14 @@
 //! registers, the law runs on `__m256d`, and the results are transposed back and added to memory
 //! lane by lane in the generic kernel's order.
 //!
+//! **Latency, not instructions, bound it.** Per group of four pairs the law is one dependency
+//! chain two square roots and two divisions deep (≈ 125 cycles), in ≈ 380 instructions: too
+//! long for the out-of-order window to overlap one group's chain with the next one's. Cutting
+//! 17 % of the instructions changed nothing measurable; leaving out one square root (a test
+//! build) gained 6 %. So the f64 kernel runs each block of [`BLOCK`] groups in three passes —
+//! normals, slips, forces and scatter ([`pairs_avx2`]) — whose groups are short and
+//! independent, so their chains overlap: 1.2–1.3× on the settled bed (BENCHMARKS.md).
+//!
 //! **Bitwise the same as the generic kernel**: every lane executes the same IEEE operations in
 //! the same order as `forces::pair_law` (no fused multiply-add; `max_pd(a, b)` is exactly
 //! `if a > b { a } else { b }` and `min_pd` likewise), the reaction and torque arithmetic is
@@ -16,7 +24,7 @@
 
 #![cfg(target_arch = "x86_64")]
 
-use super::forces::{wall_and_damping, ForceCtx, Out, PairInput, FAR_SHIFT};
+use super::forces::{wall_and_damping, ForceCtx, Out, PairInput, FAR_SHIFT, NO_SHIFT};
 use super::grid::{NeighbourList, ONE_SIDED, SLOT_BITS, SLOT_MASK};
 use super::particles::Acc;
 use crate::math::Vector;
@@ -26,6 +34,8 @@ use std::arch::x86_64::*;
 // 32-byte aligned.
 const _: () = assert!(std::mem::size_of::<Vector>() == 24);
 const _: () = assert!(std::mem::size_of::<Acc>() == 32 && std::mem::align_of::<Acc>() == 32);
+// `unshifted` reads the shift code with a constant shift count.
+const _: () = assert!(SLOT_BITS == 28);
 
 /// Loads `v[idx[l]]` for the four lanes as (x, y, z) registers.
 #[inline(always)]
@@ -254,30 +264,62 @@ struct LawLanes<L> {
     tj: [L; 3],
 }
 
-/// `forces::law_in`, operation for operation, on lanes: `d` = x_i − shift − x_j, `v0` =
-/// v_i − v_j, the spins, the radii and the signed overlap `delta` (computed by the caller
-/// from `dist`, as the precision's law does).
+/// The first part of the law on lanes: the contact normal and what depends on the overlap
+/// alone (the first lines of `forces::law_in`).
+#[derive(Clone, Copy)]
+struct Normal<L> {
+    n: [L; 3],
+    /// max(δ, 0) and its square root.
+    dp: L,
+    sq: L,
+    /// r_i − δ⁺/2 and r_j − δ⁺/2, the lever arms to the contact point.
+    ai: L,
+    aj: L,
+}
+
+/// [`Normal`] from `d` = x_i − shift − x_j, its length `dist`, the signed overlap `delta`
+/// (computed by the caller from `dist`, as the precision's law does) and the radii.
 #[inline(always)]
-#[allow(clippy::too_many_arguments)]
-unsafe fn law_lanes<L: Lanes>(
+unsafe fn normal_lanes<L: Lanes>(
     [dx, dy, dz]: [L; 3],
+    dist: L,
+    delta: L,
+    ri: L,
+    rj: L,
+) -> Normal<L> {
+    let (sub, mul) = (L::sub, L::mul);
+    let inv = L::div(L::splat(1.0), dist);
+    let dp = L::max(delta, L::splat(0.0));
+    let h = mul(L::splat(0.5), dp);
+    Normal {
+        n: [mul(dx, inv), mul(dy, inv), mul(dz, inv)],
+        dp,
+        sq: L::sqrt(dp),
+        ai: sub(ri, h),
+        aj: sub(rj, h),
+    }
+}
+
+/// The slip at the contact point: its tangential part, normal speed and tangential speed.
+#[derive(Clone, Copy)]
+struct Slip<L> {
+    t: [L; 3],
+    vn: L,
+    vt: L,
+}
+
+/// The middle of `forces::law_in` on lanes: the [`Slip`] from the [`Normal`], v0 = v_i − v_j
+/// and the spins.
+#[inline(always)]
+unsafe fn slip_lanes<L: Lanes>(
+    g: &Normal<L>,
     [v0x, v0y, v0z]: [L; 3],
     [wix, wiy, wiz]: [L; 3],
     [wjx, wjy, wjz]: [L; 3],
-    ri: L,
-    rj: L,
-    delta: L,
-    dist: L,
-    c: &LawConsts<L>,
-) -> LawLanes<L> {
+) -> Slip<L> {
     let (add, sub, mul) = (L::add, L::sub, L::mul);
-    let zero = L::splat(0.0);
-    let inv = L::div(L::splat(1.0), dist);
-    let (nx, ny, nz) = (mul(dx, inv), mul(dy, inv), mul(dz, inv));
-    let dp = L::max(delta, zero);
-    let h = mul(L::splat(0.5), dp);
-    let ai = sub(ri, h);
-    let aj = sub(rj, h);
+    let [nx, ny, nz] = g.n;
+    let (ai, aj) = (g.ai, g.aj);
     let sxv = add(mul(ai, wix), mul(aj, wjx));
     let syv = add(mul(ai, wiy), mul(aj, wjy));
     let szv = add(mul(ai, wiz), mul(aj, wjz));
@@ -289,12 +331,23 @@ unsafe fn law_lanes<L: Lanes>(
     let ty = sub(vy, mul(vn, ny));
     let tz = sub(vz, mul(vn, nz));
     let vt2 = add(add(mul(tx, tx), mul(ty, ty)), mul(tz, tz));
-    let sq = L::sqrt(dp);
-    let fnm = L::max(mul(sq, sub(mul(c.k, dp), mul(c.gn, vn))), zero);
-    let cf = L::min(
-        L::div(mul(c.mu, fnm), L::max(L::sqrt(vt2), c.v_reg)),
-        mul(c.xg, sq),
-    );
+    Slip {
+        t: [tx, ty, tz],
+        vn,
+        vt: L::sqrt(vt2),
+    }
+}
+
+/// The end of `forces::law_in` on lanes: the forces and torques from the [`Normal`] and the
+/// [`Slip`].
+#[inline(always)]
+unsafe fn force_lanes<L: Lanes>(g: &Normal<L>, s: &Slip<L>, c: &LawConsts<L>) -> LawLanes<L> {
+    let (add, sub, mul) = (L::add, L::sub, L::mul);
+    let [nx, ny, nz] = g.n;
+    let [tx, ty, tz] = s.t;
+    let (dp, sq) = (g.dp, g.sq);
+    let fnm = L::max(mul(sq, sub(mul(c.k, dp), mul(c.gn, s.vn))), L::splat(0.0));
+    let cf = L::min(L::div(mul(c.mu, fnm), L::max(s.vt, c.v_reg)), mul(c.xg, sq));
     let mc = L::neg(cf);
     let (fx, fy, fz) = (mul(mc, tx), mul(mc, ty), mul(mc, tz));
     let f = [
@@ -308,7 +361,7 @@ unsafe fn law_lanes<L: Lanes>(
         sub(mul(nx, fy), mul(ny, fx)),
     ];
     // torques −(r − h)·c on each partner (r − h is ai / aj, computed the same way)
-    let (mai, maj) = (L::neg(ai), L::neg(aj));
+    let (mai, maj) = (L::neg(g.ai), L::neg(g.aj));
     LawLanes {
         f,
         ti: [mul(mai, cv[0]), mul(mai, cv[1]), mul(mai, cv[2])],
@@ -324,27 +377,30 @@ unsafe fn norm2<L: Lanes>([x, y, z]: [L; 3]) -> L {
 
 /// One group of `N` lanes of a pair list: its length (< N only at the end; the padding lanes
 /// pair slot 0 with itself through the far-away shift), entries and slots.
+#[derive(Clone, Copy)]
 struct Group<const N: usize> {
     n: usize,
     e: [u32; N],
     i: [usize; N],
     j: [usize; N],
-    s: [usize; N],
 }
 
 impl<const N: usize> Group<N> {
+    /// The group at `g`: `N` lanes if `FULL` (the caller has checked that they exist: every
+    /// group but a list's last, which then needs no test per lane), else the rest, padded.
     #[inline(always)]
-    fn at(entries: &[u32], pair_i: &[u32], g: usize) -> Self {
-        let n = (entries.len() - g).min(N);
+    fn at<const FULL: bool>(entries: &[u32], pair_i: &[u32], g: usize) -> Self {
         let pad = FAR_SHIFT << SLOT_BITS;
-        // (the full groups, all but a strip's last, without a test per lane)
-        let (e, i): ([u32; N], [u32; N]) = if n == N {
+        let (n, e, i): (usize, [u32; N], [u32; N]) = if FULL {
             (
+                N,
                 entries[g..g + N].try_into().unwrap(),
                 pair_i[g..g + N].try_into().unwrap(),
             )
         } else {
+            let n = (entries.len() - g).min(N);
             (
+                n,
                 std::array::from_fn(|l| if l < n { entries[g + l] } else { pad }),
                 std::array::from_fn(|l| if l < n { pair_i[g + l] } else { 0 }),
             )
@@ -354,15 +410,109 @@ impl<const N: usize> Group<N> {
             e,
             i: i.map(|x| x as usize),
             j: std::array::from_fn(|l| (e[l] & SLOT_MASK) as usize),
-            s: std::array::from_fn(|l| (e[l] >> SLOT_BITS) as usize),
         }
     }
 
-    /// The slots `i`, `j` and shifts `s` of lanes `4q .. 4q + 4`.
+    /// The slots `i`, `j` and entries of lanes `4q .. 4q + 4`.
     #[inline(always)]
-    fn quad(&self, q: usize) -> ([usize; 4], [usize; 4], [usize; 4]) {
+    fn quad(&self, q: usize) -> Quad {
         let four = |a: &[usize; N]| [a[4 * q], a[4 * q + 1], a[4 * q + 2], a[4 * q + 3]];
-        (four(&self.i), four(&self.j), four(&self.s))
+        let e = [
+            self.e[4 * q],
+            self.e[4 * q + 1],
+            self.e[4 * q + 2],
+            self.e[4 * q + 3],
+        ];
+        Quad {
+            i: four(&self.i),
+            j: four(&self.j),
+            e,
+        }
+    }
+}
+
+/// Four lanes of a [`Group`]: first and second partners, entries.
+struct Quad {
+    i: [usize; 4],
+    j: [usize; 4],
+    e: [u32; 4],
+}
+
+impl Quad {
+    /// Shift codes of the four lanes.
+    #[inline(always)]
+    fn shifts(&self) -> [usize; 4] {
+        let s = |l: usize| (self.e[l] >> SLOT_BITS) as usize;
+        [s(0), s(1), s(2), s(3)]
+    }
+
+    /// Whether no lane is shifted (then `d` needs no shift gathered: most pairs of a bed
+    /// are not periodic images). Four integer lanes compared at once.
+    #[inline(always)]
+    unsafe fn unshifted(&self) -> bool {
+        let e = _mm_loadu_si128(self.e.as_ptr() as *const __m128i);
+        let code = _mm_srli_epi32::<28>(e);
+        let same = _mm_cmpeq_epi32(code, _mm_set1_epi32(NO_SHIFT as i32));
+        _mm_movemask_epi8(same) == 0xFFFF
+    }
+}
+
+/// The running largest overlap of a kernel, lane by lane: each lane keeps its largest value
+/// and the first list position where it occurred, so that [`Worst::result`] gives what a
+/// sequential `if delta > worst { worst = (delta, i) }` over the list gives (the first in
+/// list order on ties; NaN never wins). Three instructions a group instead of a compare and
+/// branch per lane.
+struct Worst {
+    value: __m256d,
+    at: __m256d,
+    /// The list positions of the next group's lanes (exact integers in f64).
+    next: __m256d,
+}
+
+impl Worst {
+    #[inline(always)]
+    unsafe fn new() -> Self {
+        Worst {
+            value: _mm256_set1_pd(f64::NEG_INFINITY),
+            at: _mm256_setzero_pd(),
+            next: _mm256_setr_pd(0.0, 1.0, 2.0, 3.0),
+        }
+    }
+
+    /// Sees the next four list positions' overlaps, of which the first `n` are real.
+    #[inline(always)]
+    unsafe fn see(&mut self, delta: __m256d, n: usize) {
+        let mut larger = _mm256_cmp_pd::<_CMP_GT_OQ>(delta, self.value);
+        if n < 4 {
+            let real = _mm256_cmp_pd::<_CMP_LT_OQ>(
+                _mm256_setr_pd(0.0, 1.0, 2.0, 3.0),
+                _mm256_set1_pd(n as f64),
+            );
+            larger = _mm256_and_pd(larger, real);
+        }
+        self.value = _mm256_blendv_pd(self.value, delta, larger);
+        self.at = _mm256_blendv_pd(self.at, self.next, larger);
+        self.next = _mm256_add_pd(self.next, _mm256_set1_pd(4.0));
+    }
+
+    /// The largest overlap and its first partner (`pair_i` at its position), or
+    /// (−∞, 0) if none was larger than −∞.
+    #[target_feature(enable = "avx2")]
+    unsafe fn result(self, pair_i: &[u32]) -> (f64, usize) {
+        let (mut v, mut k) = ([0.0f64; 4], [0.0f64; 4]);
+        _mm256_storeu_pd(v.as_mut_ptr(), self.value);
+        _mm256_storeu_pd(k.as_mut_ptr(), self.at);
+        let mut best = (f64::NEG_INFINITY, 0.0f64);
+        for l in 0..4 {
+            if v[l] > best.0 || (v[l] == best.0 && v[l] > f64::NEG_INFINITY && k[l] < best.1) {
+                best = (v[l], k[l]);
+            }
+        }
+        if best.0 > f64::NEG_INFINITY {
+            (best.0, pair_i[best.1 as usize] as usize)
+        } else {
+            (f64::NEG_INFINITY, 0)
+        }
     }
 }
 
@@ -377,33 +527,42 @@ impl Shifts {
     }
 }
 
-/// The f64 part shared by both precisions for four pairs (slots `i`, `j`, shifts `s`):
-/// `d` = x_i − shift − x_j, v_i − v_j, ω_i, ω_j, r_i, r_j.
+/// The geometry of four pairs `q`: `d` = x_i − shift − x_j, r_i, r_j (the shift
+/// subtraction left out when no lane is shifted: x − (+0) is x).
 #[inline(always)]
-unsafe fn gather_pairs(
+unsafe fn gather_geometry(
     inp: &PairInput,
     sh: &Shifts,
-    i: [usize; 4],
-    j: [usize; 4],
-    s: [usize; 4],
-) -> (
-    [__m256d; 3],
-    [__m256d; 3],
-    [__m256d; 3],
-    [__m256d; 3],
-    __m256d,
-    __m256d,
-) {
+    q: &Quad,
+) -> ([__m256d; 3], __m256d, __m256d) {
     // (no closures or `array::from_fn` here or in the kernels: with intrinsics inside they
     // became calls that were not inlined)
-    let (pos, vel, omega, radius) = inp.raw();
+    let (i, j) = (q.i, q.j);
+    let (pos, _, _, radius) = inp.raw();
     let (pix, piy, piz) = gather3(pos, i);
     let (pjx, pjy, pjz) = gather3(pos, j);
-    let d = [
-        _mm256_sub_pd(_mm256_sub_pd(pix, gather1(sh.0[0].as_ptr(), s)), pjx),
-        _mm256_sub_pd(_mm256_sub_pd(piy, gather1(sh.0[1].as_ptr(), s)), pjy),
-        _mm256_sub_pd(_mm256_sub_pd(piz, gather1(sh.0[2].as_ptr(), s)), pjz),
-    ];
+    let d = if q.unshifted() {
+        [
+            _mm256_sub_pd(pix, pjx),
+            _mm256_sub_pd(piy, pjy),
+            _mm256_sub_pd(piz, pjz),
+        ]
+    } else {
+        let s = q.shifts();
+        [
+            _mm256_sub_pd(_mm256_sub_pd(pix, gather1(sh.0[0].as_ptr(), s)), pjx),
+            _mm256_sub_pd(_mm256_sub_pd(piy, gather1(sh.0[1].as_ptr(), s)), pjy),
+            _mm256_sub_pd(_mm256_sub_pd(piz, gather1(sh.0[2].as_ptr(), s)), pjz),
+        ]
+    };
+    (d, gather1(radius, i), gather1(radius, j))
+}
+
+/// The motion of four pairs `q`: v_i − v_j, ω_i, ω_j.
+#[inline(always)]
+unsafe fn gather_motion(inp: &PairInput, q: &Quad) -> ([__m256d; 3], [__m256d; 3], [__m256d; 3]) {
+    let (i, j) = (q.i, q.j);
+    let (_, vel, omega, _) = inp.raw();
     let (vix, viy, viz) = gather3(vel, i);
     let (vjx, vjy, vjz) = gather3(vel, j);
     let v0 = [
@@ -413,29 +572,25 @@ unsafe fn gather_pairs(
     ];
     let (wix, wiy, wiz) = gather3(omega, i);
     let (wjx, wjy, wjz) = gather3(omega, j);
-    let (wi, wj) = ([wix, wiy, wiz], [wjx, wjy, wjz]);
-    (d, v0, wi, wj, gather1(radius, i), gather1(radius, j))
+    (v0, [wix, wiy, wiz], [wjx, wjy, wjz])
 }
 
 /// Adds four lanes' results, those of lanes `4q ..` of the group (`f`, `ti`, `tj` in the
-/// layout of [`lanes`], overlaps `dl`), to memory lane by lane: `out.add(i, f, ti)` then,
-/// unless one-sided, `out.add(j, −f, tj)` (x − y is bitwise x + (−y)); and tracks the
-/// largest overlap (the first in list order on ties).
+/// layout of [`lanes`]), to memory lane by lane: `out.add(i, f, ti)` then, unless
+/// one-sided, `out.add(j, −f, tj)` (x − y is bitwise x + (−y)). Lanes past the group's
+/// length are skipped unless the group is `FULL`.
 #[inline(always)]
-#[allow(clippy::too_many_arguments)]
-unsafe fn scatter_quad<const N: usize>(
+unsafe fn scatter_quad<const N: usize, const FULL: bool>(
     (force, torque): (*mut f64, *mut f64),
     grp: &Group<N>,
     q: usize,
     f: [__m256d; 4],
     ti: [__m256d; 4],
     tj: [__m256d; 4],
-    dl: [f64; 4],
-    worst: &mut (f64, usize),
 ) {
     for l in 0..4 {
         let m = 4 * q + l;
-        if m >= grp.n {
+        if !FULL && m >= grp.n {
             break;
         }
         let (i, j) = (grp.i[m], grp.j[m]);
@@ -444,9 +599,6 @@ unsafe fn scatter_quad<const N: usize>(
         if grp.e[m] & ONE_SIDED == 0 {
             add_lane(force, j, f[l], true);
             add_lane(torque, j, tj[l], false);
-        }
-        if dl[l] > worst.0 {
-            *worst = (dl[l], i);
         }
     }
 }
@@ -467,35 +619,85 @@ unsafe fn pairs_avx2(
 ) -> (f64, usize) {
     let sh = Shifts::of(ctx);
     let consts = LawConsts::<__m256d>::of(&ctx.pp, super::forces::ramp_slope(&ctx.pp));
-    let mut worst = (f64::NEG_INFINITY, 0usize);
+    let mut worst = Worst::new();
     assert_eq!(entries.len(), pair_i.len());
+    // Three passes over each block of groups (module doc): the normals (a square root and
+    // a division deep), the slips (a square root), then the forces (a division) and the
+    // scatter in list order. The lanes' arithmetic is that of one pass.
+    let none = Group::<4> {
+        n: 0,
+        e: [0; 4],
+        i: [0; 4],
+        j: [0; 4],
+    };
+    let mut grp = [none; BLOCK];
+    let mut nrm = [Normal::<__m256d>::zeroed(); BLOCK];
+    let z = _mm256_setzero_pd();
+    let mut slip = [Slip {
+        t: [z; 3],
+        vn: z,
+        vt: z,
+    }; BLOCK];
     let mut g = 0;
     while g < entries.len() {
-        let grp = Group::<4>::at(entries, pair_i, g);
-        let (d, v0, wi, wj, ri, rj) = gather_pairs(&inp, &sh, grp.i, grp.j, grp.s);
-        let dist = _mm256_sqrt_pd(norm2(d));
-        let delta = _mm256_sub_pd(_mm256_add_pd(ri, rj), dist);
-        let r = law_lanes(d, v0, wi, wj, ri, rj, delta, dist, &consts);
-        let mut dl = [0.0f64; 4];
-        _mm256_storeu_pd(dl.as_mut_ptr(), delta);
-        let (f, ti, tj) = (lanes3(r.f), lanes3(r.ti), lanes3(r.tj));
-        scatter_quad(out.raw(), &grp, 0, f, ti, tj, dl, &mut worst);
-        g += 4;
+        let quads = (entries.len() - g).div_ceil(4).min(BLOCK);
+        for q in 0..quads {
+            let at = g + 4 * q;
+            let gq = if at + 4 <= entries.len() {
+                Group::<4>::at::<true>(entries, pair_i, at)
+            } else {
+                Group::<4>::at::<false>(entries, pair_i, at)
+            };
+            let (d, ri, rj) = gather_geometry(&inp, &sh, &gq.quad(0));
+            let dist = _mm256_sqrt_pd(norm2(d));
+            let delta = _mm256_sub_pd(_mm256_add_pd(ri, rj), dist);
+            worst.see(delta, gq.n);
+            nrm[q] = normal_lanes(d, dist, delta, ri, rj);
+            grp[q] = gq;
+        }
+        for q in 0..quads {
+            let gq = &grp[q];
+            let (v0, wi, wj) = gather_motion(&inp, &gq.quad(0));
+            slip[q] = slip_lanes(&nrm[q], v0, wi, wj);
+        }
+        for q in 0..quads {
+            let gq = &grp[q];
+            let r = force_lanes(&nrm[q], &slip[q], &consts);
+            let (f, ti, tj) = (lanes3(r.f), lanes3(r.ti), lanes3(r.tj));
+            if gq.n == 4 {
+                scatter_quad::<4, true>(out.raw(), gq, 0, f, ti, tj);
+            } else {
+                scatter_quad::<4, false>(out.raw(), gq, 0, f, ti, tj);
+            }
+        }
+        g += 4 * quads;
     }
-    worst
+    worst.result(pair_i)
 }
 
-/// The f64 part of four pairs of the f32 kernel ([`gather_pairs`], and R² − d²), as f32
-/// lanes: d, R² − d², r_i, r_j, v_i − v_j, ω_i, ω_j (`forces::pair_law_f32`'s first lines).
+/// Groups of four pairs per block of [`pairs_avx2`]'s passes (a block's normals and slips,
+/// 13 registers of 32 bytes per group, stay in L1). 8 and 32 ran as fast.
+const BLOCK: usize = 16;
+
+impl Normal<__m256d> {
+    #[inline(always)]
+    unsafe fn zeroed() -> Self {
+        let z = _mm256_setzero_pd();
+        Normal {
+            n: [z, z, z],
+            dp: z,
+            sq: z,
+            ai: z,
+            aj: z,
+        }
+    }
+}
+
+/// The geometry of four pairs of the f32 kernel ([`gather_geometry`], and R² − d²), as f32
+/// lanes: d, R² − d², r_i, r_j (`forces::pair_law_f32`'s first lines).
 #[inline(always)]
-unsafe fn geo4(
-    inp: &PairInput,
-    sh: &Shifts,
-    i: [usize; 4],
-    j: [usize; 4],
-    s: [usize; 4],
-) -> [__m128; 15] {
-    let (d, v0, wi, wj, ri, rj) = gather_pairs(inp, sh, i, j, s);
+unsafe fn geometry4_f32(inp: &PairInput, sh: &Shifts, q: &Quad) -> [__m128; 6] {
+    let (d, ri, rj) = gather_geometry(inp, sh, q);
     let rr = _mm256_add_pd(ri, rj);
     let qd = _mm256_sub_pd(_mm256_mul_pd(rr, rr), norm2(d));
     [
@@ -505,6 +707,15 @@ unsafe fn geo4(
         _mm256_cvtpd_ps(qd),
         _mm256_cvtpd_ps(ri),
         _mm256_cvtpd_ps(rj),
+    ]
+}
+
+/// The motion of four pairs of the f32 kernel ([`gather_motion`]) as f32 lanes: v_i − v_j,
+/// ω_i, ω_j.
+#[inline(always)]
+unsafe fn motion4_f32(inp: &PairInput, q: &Quad) -> [__m128; 9] {
+    let (v0, wi, wj) = gather_motion(inp, q);
+    [
         _mm256_cvtpd_ps(v0[0]),
         _mm256_cvtpd_ps(v0[1]),
         _mm256_cvtpd_ps(v0[2]),
@@ -530,7 +741,7 @@ unsafe fn half_pd<const H: i32>(x: __m256) -> __m256d {
 }
 
 /// [`pairs_avx2`] with the law in f32 (`forces::PairPrecision::F32`), eight pairs at a time:
-/// the f64 part of each half ([`geo4`]), then the law on `__m256` operation for operation as
+/// the f64 part of each half ([`geometry4_f32`], [`motion4_f32`]), then the law on `__m256` operation for operation as
 /// `forces::pair_law_f32`, and the results back in f64, added lane by lane in list order.
 ///
 /// # Safety
@@ -548,57 +759,111 @@ unsafe fn pairs_avx2_f32(
     // (the cap slope clamped to f32's range first, as `forces::xg_f32`)
     let xg = super::forces::xg_f32(super::forces::ramp_slope(&ctx.pp)) as f64;
     let consts = LawConsts::<__m256>::of(&ctx.pp, xg);
-    let mut worst = (f64::NEG_INFINITY, 0usize);
+    let mut worst = Worst::new();
     assert_eq!(entries.len(), pair_i.len());
+    // the three passes of [`pairs_avx2`] over blocks of eight-pair groups
+    let none = Group::<8> {
+        n: 0,
+        e: [0; 8],
+        i: [0; 8],
+        j: [0; 8],
+    };
+    let mut grp = [none; BLOCK_F32];
+    let z = _mm256_setzero_ps();
+    let mut nrm = [Normal {
+        n: [z; 3],
+        dp: z,
+        sq: z,
+        ai: z,
+        aj: z,
+    }; BLOCK_F32];
+    let mut slip = [Slip {
+        t: [z; 3],
+        vn: z,
+        vt: z,
+    }; BLOCK_F32];
     let mut g = 0;
     while g < entries.len() {
-        let grp = Group::<8>::at(entries, pair_i, g);
-        let ((i0, j0, s0), (i1, j1, s1)) = (grp.quad(0), grp.quad(1));
-        let (a, b) = (geo4(&inp, &sh, i0, j0, s0), geo4(&inp, &sh, i1, j1, s1));
-        let [dx, dy, dz, qd, ri, rj, v0x, v0y, v0z, wix, wiy, wiz, wjx, wjy, wjz] = [
-            join_ps(a[0], b[0]),
-            join_ps(a[1], b[1]),
-            join_ps(a[2], b[2]),
-            join_ps(a[3], b[3]),
-            join_ps(a[4], b[4]),
-            join_ps(a[5], b[5]),
-            join_ps(a[6], b[6]),
-            join_ps(a[7], b[7]),
-            join_ps(a[8], b[8]),
-            join_ps(a[9], b[9]),
-            join_ps(a[10], b[10]),
-            join_ps(a[11], b[11]),
-            join_ps(a[12], b[12]),
-            join_ps(a[13], b[13]),
-            join_ps(a[14], b[14]),
-        ];
-        let d = [dx, dy, dz];
-        let dist = _mm256_sqrt_ps(norm2(d));
-        let delta = _mm256_div_ps(qd, _mm256_add_ps(_mm256_add_ps(ri, rj), dist));
-        let (v0, wi, wj) = ([v0x, v0y, v0z], [wix, wiy, wiz], [wjx, wjy, wjz]);
-        let r = law_lanes(d, v0, wi, wj, ri, rj, delta, dist, &consts);
-        scatter_half::<0>(out.raw(), &grp, &r, delta, &mut worst);
-        if grp.n > 4 {
-            scatter_half::<1>(out.raw(), &grp, &r, delta, &mut worst);
+        let octets = (entries.len() - g).div_ceil(8).min(BLOCK_F32);
+        for q in 0..octets {
+            let at = g + 8 * q;
+            let go = if at + 8 <= entries.len() {
+                Group::<8>::at::<true>(entries, pair_i, at)
+            } else {
+                Group::<8>::at::<false>(entries, pair_i, at)
+            };
+            let a = geometry4_f32(&inp, &sh, &go.quad(0));
+            let b = geometry4_f32(&inp, &sh, &go.quad(1));
+            let d = [
+                join_ps(a[0], b[0]),
+                join_ps(a[1], b[1]),
+                join_ps(a[2], b[2]),
+            ];
+            let (qd, ri, rj) = (
+                join_ps(a[3], b[3]),
+                join_ps(a[4], b[4]),
+                join_ps(a[5], b[5]),
+            );
+            let dist = _mm256_sqrt_ps(norm2(d));
+            let delta = _mm256_div_ps(qd, _mm256_add_ps(_mm256_add_ps(ri, rj), dist));
+            worst.see(half_pd::<0>(delta), go.n.min(4));
+            worst.see(half_pd::<1>(delta), go.n.saturating_sub(4));
+            nrm[q] = normal_lanes(d, dist, delta, ri, rj);
+            grp[q] = go;
         }
-        g += 8;
+        for q in 0..octets {
+            let go = &grp[q];
+            let (a, b) = (
+                motion4_f32(&inp, &go.quad(0)),
+                motion4_f32(&inp, &go.quad(1)),
+            );
+            let v0 = [
+                join_ps(a[0], b[0]),
+                join_ps(a[1], b[1]),
+                join_ps(a[2], b[2]),
+            ];
+            let wi = [
+                join_ps(a[3], b[3]),
+                join_ps(a[4], b[4]),
+                join_ps(a[5], b[5]),
+            ];
+            let wj = [
+                join_ps(a[6], b[6]),
+                join_ps(a[7], b[7]),
+                join_ps(a[8], b[8]),
+            ];
+            slip[q] = slip_lanes(&nrm[q], v0, wi, wj);
+        }
+        for q in 0..octets {
+            let go = &grp[q];
+            let r = force_lanes(&nrm[q], &slip[q], &consts);
+            if go.n == 8 {
+                scatter_half::<0, true>(out.raw(), go, &r);
+                scatter_half::<1, true>(out.raw(), go, &r);
+            } else {
+                scatter_half::<0, false>(out.raw(), go, &r);
+                if go.n > 4 {
+                    scatter_half::<1, false>(out.raw(), go, &r);
+                }
+            }
+        }
+        g += 8 * octets;
     }
-    worst
+    worst.result(pair_i)
 }
+
+/// Eight-pair groups per block of [`pairs_avx2_f32`]'s passes.
+const BLOCK_F32: usize = 8;
 
 /// The f32 kernel's lanes `4H ..` back in f64, added as [`scatter_quad`] does.
 #[inline(always)]
-unsafe fn scatter_half<const H: i32>(
+unsafe fn scatter_half<const H: i32, const FULL: bool>(
     out: (*mut f64, *mut f64),
     grp: &Group<8>,
     r: &LawLanes<__m256>,
-    delta: __m256,
-    worst: &mut (f64, usize),
 ) {
-    let mut dl = [0.0f64; 4];
-    _mm256_storeu_pd(dl.as_mut_ptr(), half_pd::<H>(delta));
     let (f, ti, tj) = (half3::<H>(r.f), half3::<H>(r.ti), half3::<H>(r.tj));
-    scatter_quad(out, grp, H as usize, f, ti, tj, dl, worst);
+    scatter_quad::<8, FULL>(out, grp, H as usize, f, ti, tj);
 }
 
 /// Lanes `4H ..` of f32 (x, y, z) registers, in f64 and lane-major ([`lanes`]).
