@@ -11,9 +11,10 @@
 //! chain two square roots and two divisions deep (≈ 125 cycles), in ≈ 380 instructions: too
 //! long for the out-of-order window to overlap one group's chain with the next one's. Cutting
 //! 17 % of the instructions changed nothing measurable; leaving out one square root (a test
-//! build) gained 6 %. So the f64 kernel runs each block of [`BLOCK`] groups in three passes —
-//! normals, slips, forces and scatter ([`pairs_avx2`]) — whose groups are short and
-//! independent, so their chains overlap: 1.2–1.3× on the settled bed (BENCHMARKS.md).
+//! build) gained 6 %. So the kernel runs each block of groups ([`BLOCK`] of four pairs in f64,
+//! [`BLOCK_F32`] of eight in f32) in three passes — normals, slips, forces and scatter
+//! ([`pairs_avx2`]) — whose groups are short and independent, so their chains overlap: the
+//! f64 kernel 1.2–1.3× faster on the settled bed, the f32 one 1.05–1.07× (BENCHMARKS.md).
 //!
 //! **Bitwise the same as the generic kernel**: every lane executes the same IEEE operations in
 //! the same order as `forces::pair_law` (no fused multiply-add; `max_pd(a, b)` is exactly
@@ -631,8 +632,14 @@ unsafe fn pairs_avx2(
         j: [0; 4],
     };
     let mut grp = [none; BLOCK];
-    let mut nrm = [Normal::<__m256d>::zeroed(); BLOCK];
     let z = _mm256_setzero_pd();
+    let mut nrm = [Normal {
+        n: [z; 3],
+        dp: z,
+        sq: z,
+        ai: z,
+        aj: z,
+    }; BLOCK];
     let mut slip = [Slip {
         t: [z; 3],
         vn: z,
@@ -678,20 +685,6 @@ unsafe fn pairs_avx2(
 /// Groups of four pairs per block of [`pairs_avx2`]'s passes (a block's normals and slips,
 /// 13 registers of 32 bytes per group, stay in L1). 8 and 32 ran as fast.
 const BLOCK: usize = 16;
-
-impl Normal<__m256d> {
-    #[inline(always)]
-    unsafe fn zeroed() -> Self {
-        let z = _mm256_setzero_pd();
-        Normal {
-            n: [z, z, z],
-            dp: z,
-            sq: z,
-            ai: z,
-            aj: z,
-        }
-    }
-}
 
 /// The geometry of four pairs of the f32 kernel ([`gather_geometry`], and R² − d²), as f32
 /// lanes: d, R² − d², r_i, r_j (`forces::pair_law_f32`'s first lines).
@@ -740,9 +733,10 @@ unsafe fn half_pd<const H: i32>(x: __m256) -> __m256d {
     _mm256_cvtps_pd(_mm256_extractf128_ps::<H>(x))
 }
 
-/// [`pairs_avx2`] with the law in f32 (`forces::PairPrecision::F32`), eight pairs at a time:
-/// the f64 part of each half ([`geometry4_f32`], [`motion4_f32`]), then the law on `__m256` operation for operation as
-/// `forces::pair_law_f32`, and the results back in f64, added lane by lane in list order.
+/// [`pairs_avx2`] with the law in f32 (`forces::PairPrecision::F32`), eight pairs a group:
+/// the f64 part of each half ([`geometry4_f32`], [`motion4_f32`]), then the law on `__m256`
+/// operation for operation as `forces::pair_law_f32`, and the results back in f64, added
+/// lane by lane in list order.
 ///
 /// # Safety
 /// As for [`pairs_avx2`].
