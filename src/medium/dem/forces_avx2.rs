@@ -13,7 +13,7 @@
 //! 17 % of the instructions changed nothing measurable; leaving out one square root (a test
 //! build) gained 6 %. So the kernel runs each block of groups ([`BLOCK`] of four pairs in f64,
 //! [`BLOCK_F32`] of eight in f32) in three passes — normals, slips, forces and scatter
-//! ([`pairs_avx2`]) — whose groups are short and independent, so their chains overlap: the
+//! ([`three_passes`]) — whose groups are short and independent, so their chains overlap: the
 //! f64 kernel 1.2–1.3× faster on the settled bed, the f32 one 1.05–1.07× (BENCHMARKS.md).
 //!
 //! **Bitwise the same as the generic kernel**: every lane executes the same IEEE operations in
@@ -604,8 +604,126 @@ unsafe fn scatter_quad<const N: usize, const FULL: bool>(
     }
 }
 
-/// The pairs `entries[k]` of first partners `pair_i[k]`, four at a time; returns the largest
-/// overlap and its first partner (the first in list order on ties).
+/// What a precision's kernel does per group of `N` pairs in [`three_passes`]; the rest (the
+/// blocks, the passes, the bookkeeping) is shared.
+trait GroupLaw<const N: usize> {
+    /// The law's lane register (`N` lanes).
+    type L: Lanes;
+    /// The first pass: the group's geometry, its overlaps shown to `worst` in list order,
+    /// and the [`Normal`].
+    unsafe fn normal(
+        inp: &PairInput,
+        sh: &Shifts,
+        grp: &Group<N>,
+        worst: &mut Worst,
+    ) -> Normal<Self::L>;
+    /// The second pass's gathers: v_i − v_j, ω_i, ω_j.
+    unsafe fn motion(inp: &PairInput, grp: &Group<N>) -> [[Self::L; 3]; 3];
+    /// The third pass's scatter of the results, lane by lane in list order.
+    unsafe fn scatter(out: (*mut f64, *mut f64), grp: &Group<N>, r: &LawLanes<Self::L>);
+}
+
+/// The kernel of both precisions: the pairs `entries[k]` of first partners `pair_i[k]` in
+/// groups of `N`, `B` groups a block; returns the largest overlap and its first partner (the
+/// first in list order on ties).
+///
+/// Three passes over each block (module doc): the normals (a square root and a division
+/// deep), the slips (a square root), then the forces (a division) and the scatter in list
+/// order. Each lane's arithmetic is that of one pass over the law.
+#[inline(always)]
+unsafe fn three_passes<const N: usize, const B: usize, K: GroupLaw<N>>(
+    entries: &[u32],
+    pair_i: &[u32],
+    inp: &PairInput,
+    sh: &Shifts,
+    consts: &LawConsts<K::L>,
+    out: Out,
+) -> (f64, usize) {
+    assert_eq!(entries.len(), pair_i.len());
+    let mut worst = Worst::new();
+    let none = Group::<N> {
+        n: 0,
+        e: [0; N],
+        i: [0; N],
+        j: [0; N],
+    };
+    let z = K::L::splat(0.0);
+    let mut grp = [none; B];
+    let mut nrm = [Normal {
+        n: [z; 3],
+        dp: z,
+        sq: z,
+        ai: z,
+        aj: z,
+    }; B];
+    let mut slip = [Slip {
+        t: [z; 3],
+        vn: z,
+        vt: z,
+    }; B];
+    let mut g = 0;
+    while g < entries.len() {
+        let groups = (entries.len() - g).div_ceil(N).min(B);
+        for q in 0..groups {
+            let at = g + N * q;
+            grp[q] = if at + N <= entries.len() {
+                Group::<N>::at::<true>(entries, pair_i, at)
+            } else {
+                Group::<N>::at::<false>(entries, pair_i, at)
+            };
+            nrm[q] = K::normal(inp, sh, &grp[q], &mut worst);
+        }
+        for q in 0..groups {
+            let [v0, wi, wj] = K::motion(inp, &grp[q]);
+            slip[q] = slip_lanes(&nrm[q], v0, wi, wj);
+        }
+        for q in 0..groups {
+            let r = force_lanes(&nrm[q], &slip[q], consts);
+            K::scatter(out.raw(), &grp[q], &r);
+        }
+        g += N * groups;
+    }
+    worst.result(pair_i)
+}
+
+/// The f64 law, four pairs a group.
+struct F64Law;
+
+impl GroupLaw<4> for F64Law {
+    type L = __m256d;
+
+    #[inline(always)]
+    unsafe fn normal(
+        inp: &PairInput,
+        sh: &Shifts,
+        grp: &Group<4>,
+        worst: &mut Worst,
+    ) -> Normal<__m256d> {
+        let (d, ri, rj) = gather_geometry(inp, sh, &grp.quad(0));
+        let dist = _mm256_sqrt_pd(norm2(d));
+        let delta = _mm256_sub_pd(_mm256_add_pd(ri, rj), dist);
+        worst.see(delta, grp.n);
+        normal_lanes(d, dist, delta, ri, rj)
+    }
+
+    #[inline(always)]
+    unsafe fn motion(inp: &PairInput, grp: &Group<4>) -> [[__m256d; 3]; 3] {
+        let (v0, wi, wj) = gather_motion(inp, &grp.quad(0));
+        [v0, wi, wj]
+    }
+
+    #[inline(always)]
+    unsafe fn scatter(out: (*mut f64, *mut f64), grp: &Group<4>, r: &LawLanes<__m256d>) {
+        let (f, ti, tj) = (lanes3(r.f), lanes3(r.ti), lanes3(r.tj));
+        if grp.n == 4 {
+            scatter_quad::<4, true>(out, grp, 0, f, ti, tj);
+        } else {
+            scatter_quad::<4, false>(out, grp, 0, f, ti, tj);
+        }
+    }
+}
+
+/// The f64 kernel: [`three_passes`] with [`F64Law`].
 ///
 /// # Safety
 /// As for the callers: AVX2, and the slots written are not touched by another thread.
@@ -620,69 +738,10 @@ unsafe fn pairs_avx2(
 ) -> (f64, usize) {
     let sh = Shifts::of(ctx);
     let consts = LawConsts::<__m256d>::of(&ctx.pp, super::forces::ramp_slope(&ctx.pp));
-    let mut worst = Worst::new();
-    assert_eq!(entries.len(), pair_i.len());
-    // Three passes over each block of groups (module doc): the normals (a square root and
-    // a division deep), the slips (a square root), then the forces (a division) and the
-    // scatter in list order. The lanes' arithmetic is that of one pass.
-    let none = Group::<4> {
-        n: 0,
-        e: [0; 4],
-        i: [0; 4],
-        j: [0; 4],
-    };
-    let mut grp = [none; BLOCK];
-    let z = _mm256_setzero_pd();
-    let mut nrm = [Normal {
-        n: [z; 3],
-        dp: z,
-        sq: z,
-        ai: z,
-        aj: z,
-    }; BLOCK];
-    let mut slip = [Slip {
-        t: [z; 3],
-        vn: z,
-        vt: z,
-    }; BLOCK];
-    let mut g = 0;
-    while g < entries.len() {
-        let quads = (entries.len() - g).div_ceil(4).min(BLOCK);
-        for q in 0..quads {
-            let at = g + 4 * q;
-            let gq = if at + 4 <= entries.len() {
-                Group::<4>::at::<true>(entries, pair_i, at)
-            } else {
-                Group::<4>::at::<false>(entries, pair_i, at)
-            };
-            let (d, ri, rj) = gather_geometry(&inp, &sh, &gq.quad(0));
-            let dist = _mm256_sqrt_pd(norm2(d));
-            let delta = _mm256_sub_pd(_mm256_add_pd(ri, rj), dist);
-            worst.see(delta, gq.n);
-            nrm[q] = normal_lanes(d, dist, delta, ri, rj);
-            grp[q] = gq;
-        }
-        for q in 0..quads {
-            let gq = &grp[q];
-            let (v0, wi, wj) = gather_motion(&inp, &gq.quad(0));
-            slip[q] = slip_lanes(&nrm[q], v0, wi, wj);
-        }
-        for q in 0..quads {
-            let gq = &grp[q];
-            let r = force_lanes(&nrm[q], &slip[q], &consts);
-            let (f, ti, tj) = (lanes3(r.f), lanes3(r.ti), lanes3(r.tj));
-            if gq.n == 4 {
-                scatter_quad::<4, true>(out.raw(), gq, 0, f, ti, tj);
-            } else {
-                scatter_quad::<4, false>(out.raw(), gq, 0, f, ti, tj);
-            }
-        }
-        g += 4 * quads;
-    }
-    worst.result(pair_i)
+    three_passes::<4, BLOCK, F64Law>(entries, pair_i, &inp, &sh, &consts, out)
 }
 
-/// Groups of four pairs per block of [`pairs_avx2`]'s passes (a block's normals and slips,
+/// Groups of four pairs per block of the f64 kernel's passes (a block's normals and slips,
 /// 13 registers of 32 bytes per group, stay in L1). 8 and 32 ran as fast.
 const BLOCK: usize = 16;
 
@@ -733,10 +792,72 @@ unsafe fn half_pd<const H: i32>(x: __m256) -> __m256d {
     _mm256_cvtps_pd(_mm256_extractf128_ps::<H>(x))
 }
 
-/// [`pairs_avx2`] with the law in f32 (`forces::PairPrecision::F32`), eight pairs a group:
-/// the f64 part of each half ([`geometry4_f32`], [`motion4_f32`]), then the law on `__m256`
-/// operation for operation as `forces::pair_law_f32`, and the results back in f64, added
-/// lane by lane in list order.
+/// The f32 law, eight pairs a group: the f64 part of each half ([`geometry4_f32`],
+/// [`motion4_f32`]), then the law on `__m256` operation for operation as
+/// `forces::pair_law_f32`, and the results back in f64.
+struct F32Law;
+
+impl GroupLaw<8> for F32Law {
+    type L = __m256;
+
+    #[inline(always)]
+    unsafe fn normal(
+        inp: &PairInput,
+        sh: &Shifts,
+        grp: &Group<8>,
+        worst: &mut Worst,
+    ) -> Normal<__m256> {
+        let a = geometry4_f32(inp, sh, &grp.quad(0));
+        let b = geometry4_f32(inp, sh, &grp.quad(1));
+        let d = [
+            join_ps(a[0], b[0]),
+            join_ps(a[1], b[1]),
+            join_ps(a[2], b[2]),
+        ];
+        let (qd, ri, rj) = (
+            join_ps(a[3], b[3]),
+            join_ps(a[4], b[4]),
+            join_ps(a[5], b[5]),
+        );
+        let dist = _mm256_sqrt_ps(norm2(d));
+        let delta = _mm256_div_ps(qd, _mm256_add_ps(_mm256_add_ps(ri, rj), dist));
+        worst.see(half_pd::<0>(delta), grp.n.min(4));
+        worst.see(half_pd::<1>(delta), grp.n.saturating_sub(4));
+        normal_lanes(d, dist, delta, ri, rj)
+    }
+
+    #[inline(always)]
+    unsafe fn motion(inp: &PairInput, grp: &Group<8>) -> [[__m256; 3]; 3] {
+        let (a, b) = (
+            motion4_f32(inp, &grp.quad(0)),
+            motion4_f32(inp, &grp.quad(1)),
+        );
+        let join3 = |k: usize| {
+            [
+                join_ps(a[k], b[k]),
+                join_ps(a[k + 1], b[k + 1]),
+                join_ps(a[k + 2], b[k + 2]),
+            ]
+        };
+        [join3(0), join3(3), join3(6)]
+    }
+
+    #[inline(always)]
+    unsafe fn scatter(out: (*mut f64, *mut f64), grp: &Group<8>, r: &LawLanes<__m256>) {
+        if grp.n == 8 {
+            scatter_half::<0, true>(out, grp, r);
+            scatter_half::<1, true>(out, grp, r);
+        } else {
+            scatter_half::<0, false>(out, grp, r);
+            if grp.n > 4 {
+                scatter_half::<1, false>(out, grp, r);
+            }
+        }
+    }
+}
+
+/// [`pairs_avx2`] with the law in f32 (`forces::PairPrecision::F32`): [`three_passes`] with
+/// [`F32Law`], the results added in f64 lane by lane in list order.
 ///
 /// # Safety
 /// As for [`pairs_avx2`].
@@ -753,100 +874,10 @@ unsafe fn pairs_avx2_f32(
     // (the cap slope clamped to f32's range first, as `forces::xg_f32`)
     let xg = super::forces::xg_f32(super::forces::ramp_slope(&ctx.pp)) as f64;
     let consts = LawConsts::<__m256>::of(&ctx.pp, xg);
-    let mut worst = Worst::new();
-    assert_eq!(entries.len(), pair_i.len());
-    // the three passes of [`pairs_avx2`] over blocks of eight-pair groups
-    let none = Group::<8> {
-        n: 0,
-        e: [0; 8],
-        i: [0; 8],
-        j: [0; 8],
-    };
-    let mut grp = [none; BLOCK_F32];
-    let z = _mm256_setzero_ps();
-    let mut nrm = [Normal {
-        n: [z; 3],
-        dp: z,
-        sq: z,
-        ai: z,
-        aj: z,
-    }; BLOCK_F32];
-    let mut slip = [Slip {
-        t: [z; 3],
-        vn: z,
-        vt: z,
-    }; BLOCK_F32];
-    let mut g = 0;
-    while g < entries.len() {
-        let octets = (entries.len() - g).div_ceil(8).min(BLOCK_F32);
-        for q in 0..octets {
-            let at = g + 8 * q;
-            let go = if at + 8 <= entries.len() {
-                Group::<8>::at::<true>(entries, pair_i, at)
-            } else {
-                Group::<8>::at::<false>(entries, pair_i, at)
-            };
-            let a = geometry4_f32(&inp, &sh, &go.quad(0));
-            let b = geometry4_f32(&inp, &sh, &go.quad(1));
-            let d = [
-                join_ps(a[0], b[0]),
-                join_ps(a[1], b[1]),
-                join_ps(a[2], b[2]),
-            ];
-            let (qd, ri, rj) = (
-                join_ps(a[3], b[3]),
-                join_ps(a[4], b[4]),
-                join_ps(a[5], b[5]),
-            );
-            let dist = _mm256_sqrt_ps(norm2(d));
-            let delta = _mm256_div_ps(qd, _mm256_add_ps(_mm256_add_ps(ri, rj), dist));
-            worst.see(half_pd::<0>(delta), go.n.min(4));
-            worst.see(half_pd::<1>(delta), go.n.saturating_sub(4));
-            nrm[q] = normal_lanes(d, dist, delta, ri, rj);
-            grp[q] = go;
-        }
-        for q in 0..octets {
-            let go = &grp[q];
-            let (a, b) = (
-                motion4_f32(&inp, &go.quad(0)),
-                motion4_f32(&inp, &go.quad(1)),
-            );
-            let v0 = [
-                join_ps(a[0], b[0]),
-                join_ps(a[1], b[1]),
-                join_ps(a[2], b[2]),
-            ];
-            let wi = [
-                join_ps(a[3], b[3]),
-                join_ps(a[4], b[4]),
-                join_ps(a[5], b[5]),
-            ];
-            let wj = [
-                join_ps(a[6], b[6]),
-                join_ps(a[7], b[7]),
-                join_ps(a[8], b[8]),
-            ];
-            slip[q] = slip_lanes(&nrm[q], v0, wi, wj);
-        }
-        for q in 0..octets {
-            let go = &grp[q];
-            let r = force_lanes(&nrm[q], &slip[q], &consts);
-            if go.n == 8 {
-                scatter_half::<0, true>(out.raw(), go, &r);
-                scatter_half::<1, true>(out.raw(), go, &r);
-            } else {
-                scatter_half::<0, false>(out.raw(), go, &r);
-                if go.n > 4 {
-                    scatter_half::<1, false>(out.raw(), go, &r);
-                }
-            }
-        }
-        g += 8 * octets;
-    }
-    worst.result(pair_i)
+    three_passes::<8, BLOCK_F32, F32Law>(entries, pair_i, &inp, &sh, &consts, out)
 }
 
-/// Eight-pair groups per block of [`pairs_avx2_f32`]'s passes.
+/// Eight-pair groups per block of the f32 kernel's passes.
 const BLOCK_F32: usize = 8;
 
 /// The f32 kernel's lanes `4H ..` back in f64, added as [`scatter_quad`] does.
