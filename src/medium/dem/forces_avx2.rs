@@ -461,7 +461,7 @@ impl Quad {
 /// The running largest overlap of a kernel, lane by lane: each lane keeps its largest value
 /// and the first list position where it occurred, so that [`Worst::result`] gives what a
 /// sequential `if delta > worst { worst = (delta, i) }` over the list gives (the first in
-/// list order on ties; NaN never wins). Three instructions a group instead of a compare and
+/// list order on ties; NaN never wins). Four instructions a group instead of a compare and
 /// branch per lane.
 struct Worst {
     value: __m256d,
@@ -471,12 +471,18 @@ struct Worst {
 }
 
 impl Worst {
+    /// The lane numbers 0, 1, 2, 3.
+    #[inline(always)]
+    unsafe fn iota() -> __m256d {
+        _mm256_setr_pd(0.0, 1.0, 2.0, 3.0)
+    }
+
     #[inline(always)]
     unsafe fn new() -> Self {
         Worst {
             value: _mm256_set1_pd(f64::NEG_INFINITY),
             at: _mm256_setzero_pd(),
-            next: _mm256_setr_pd(0.0, 1.0, 2.0, 3.0),
+            next: Self::iota(),
         }
     }
 
@@ -485,10 +491,7 @@ impl Worst {
     unsafe fn see(&mut self, delta: __m256d, n: usize) {
         let mut larger = _mm256_cmp_pd::<_CMP_GT_OQ>(delta, self.value);
         if n < 4 {
-            let real = _mm256_cmp_pd::<_CMP_LT_OQ>(
-                _mm256_setr_pd(0.0, 1.0, 2.0, 3.0),
-                _mm256_set1_pd(n as f64),
-            );
+            let real = _mm256_cmp_pd::<_CMP_LT_OQ>(Self::iota(), _mm256_set1_pd(n as f64));
             larger = _mm256_and_pd(larger, real);
         }
         self.value = _mm256_blendv_pd(self.value, delta, larger);
@@ -505,7 +508,8 @@ impl Worst {
         _mm256_storeu_pd(k.as_mut_ptr(), self.at);
         let mut best = (f64::NEG_INFINITY, 0.0f64);
         for l in 0..4 {
-            if v[l] > best.0 || (v[l] == best.0 && v[l] > f64::NEG_INFINITY && k[l] < best.1) {
+            // (a tie at −∞ may move `best.1`, but −∞ is answered below without it)
+            if v[l] > best.0 || (v[l] == best.0 && k[l] < best.1) {
                 best = (v[l], k[l]);
             }
         }
@@ -786,6 +790,16 @@ unsafe fn join_ps(lo: __m128, hi: __m128) -> __m256 {
     _mm256_insertf128_ps::<1>(_mm256_castps128_ps256(lo), hi)
 }
 
+/// [`join_ps`] of the three registers `k ..` of two halves' arrays.
+#[inline(always)]
+unsafe fn join3_ps(a: &[__m128], b: &[__m128], k: usize) -> [__m256; 3] {
+    [
+        join_ps(a[k], b[k]),
+        join_ps(a[k + 1], b[k + 1]),
+        join_ps(a[k + 2], b[k + 2]),
+    ]
+}
+
 /// The low (`H = 0`) or high four lanes of an f32 register as f64.
 #[inline(always)]
 unsafe fn half_pd<const H: i32>(x: __m256) -> __m256d {
@@ -809,16 +823,8 @@ impl GroupLaw<8> for F32Law {
     ) -> Normal<__m256> {
         let a = geometry4_f32(inp, sh, &grp.quad(0));
         let b = geometry4_f32(inp, sh, &grp.quad(1));
-        let d = [
-            join_ps(a[0], b[0]),
-            join_ps(a[1], b[1]),
-            join_ps(a[2], b[2]),
-        ];
-        let (qd, ri, rj) = (
-            join_ps(a[3], b[3]),
-            join_ps(a[4], b[4]),
-            join_ps(a[5], b[5]),
-        );
+        let d = join3_ps(&a, &b, 0);
+        let [qd, ri, rj] = join3_ps(&a, &b, 3);
         let dist = _mm256_sqrt_ps(norm2(d));
         let delta = _mm256_div_ps(qd, _mm256_add_ps(_mm256_add_ps(ri, rj), dist));
         worst.see(half_pd::<0>(delta), grp.n.min(4));
@@ -832,14 +838,11 @@ impl GroupLaw<8> for F32Law {
             motion4_f32(inp, &grp.quad(0)),
             motion4_f32(inp, &grp.quad(1)),
         );
-        let join3 = |k: usize| {
-            [
-                join_ps(a[k], b[k]),
-                join_ps(a[k + 1], b[k + 1]),
-                join_ps(a[k + 2], b[k + 2]),
-            ]
-        };
-        [join3(0), join3(3), join3(6)]
+        [
+            join3_ps(&a, &b, 0),
+            join3_ps(&a, &b, 3),
+            join3_ps(&a, &b, 6),
+        ]
     }
 
     #[inline(always)]
