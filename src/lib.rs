@@ -60,6 +60,7 @@ pub mod checkpoint;
 pub mod control;
 pub mod metrics;
 pub mod output;
+pub mod parallel;
 pub mod progress;
 pub mod run;
 pub mod scene;

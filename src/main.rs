@@ -228,10 +228,22 @@ fn main() -> ExitCode {
             return ExitCode::from(code);
         }
     };
+    // under mpirun every rank runs the whole program (README "Beyond one machine")
+    if sandswim::parallel::launched_by_mpi() && cfg!(feature = "lammps") {
+        if let Err(e) = sandswim::parallel::init() {
+            eprintln!("error: {e}");
+            return ExitCode::from(e.exit_code() as u8);
+        }
+    }
     match dispatch(cli.command) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {e}");
+            let (rank, ranks) = (sandswim::parallel::rank(), sandswim::parallel::size());
+            if ranks > 1 {
+                eprintln!("error (MPI rank {rank} of {ranks}): {e}");
+            } else {
+                eprintln!("error: {e}");
+            }
             ExitCode::from(e.exit_code() as u8)
         }
     }
@@ -624,20 +636,44 @@ fn run(
         Some(p) => LoadedScene::from_file(p, &set)?,
         None => LoadedScene::builtin_default(&set)?,
     };
+    if loaded.scene.medium.kind() == "lammps" {
+        sandswim::parallel::init()?;
+    }
     let out_dir = out.unwrap_or_else(|| PathBuf::from("out").join(loaded.name()));
+    // Under MPI rank 0 alone writes the outputs; the other ranks run the same robot and write
+    // theirs into a scratch folder that is removed at the end.
+    let rank = sandswim::parallel::rank();
+    let (out_dir, scratch) = if rank > 0 {
+        let d = std::env::temp_dir().join(format!("sandswim-rank{rank}-{}", std::process::id()));
+        (d.clone(), Some(d))
+    } else {
+        (out_dir, None)
+    };
     let opts = sandswim::run::RunOptions {
-        progress: std::io::stderr().is_terminal(),
+        progress: rank == 0 && std::io::stderr().is_terminal(),
         interrupt: Some(interrupt_flag()),
         checkpoint_every_s: checkpoint_every,
     };
-    eprintln!(
-        "sandswim: running {} ({}), outputs in {}",
-        loaded.source,
-        loaded.scene.medium.kind(),
-        out_dir.display()
-    );
-    let summary = sandswim::run::run_scene(&loaded, &out_dir, &opts)?;
-    report(&summary, &out_dir);
+    if rank == 0 {
+        let ranks = sandswim::parallel::size();
+        let on = if ranks > 1 {
+            format!(" on {ranks} MPI ranks")
+        } else {
+            String::new()
+        };
+        eprintln!(
+            "sandswim: running {} ({}){on}, outputs in {}",
+            loaded.source,
+            loaded.scene.medium.kind(),
+            out_dir.display()
+        );
+    }
+    let result = sandswim::run::run_scene(&loaded, &out_dir, &opts);
+    if let Some(d) = scratch {
+        let _ = std::fs::remove_dir_all(d);
+        return result.map(|_| ());
+    }
+    report(&result?, &out_dir);
     Ok(())
 }
 

@@ -95,11 +95,12 @@ fn run_from(
     let wall = || wall_before + start.elapsed().as_secs_f64();
     let mut result: Result<()> = Ok(());
     while sim.steps() < total_steps {
-        if opts
+        let interrupted = opts
             .interrupt
             .as_ref()
-            .is_some_and(|f| f.load(Ordering::Relaxed))
-        {
+            .is_some_and(|f| f.load(Ordering::Relaxed));
+        // under MPI every rank stops at the same step (a free check alone)
+        if crate::parallel::any(interrupted) {
             if let Err(e) = checkpoints.write(&sim, &rec, wall()) {
                 eprintln!("sandswim: interrupted; no checkpoint written: {e}");
             }

@@ -271,6 +271,9 @@ impl Simulation {
         if let Some(why) = self.controller.checkpoint_refusal() {
             return Err(Error::input(why));
         }
+        if let Some(why) = self.medium.checkpoint_refusal() {
+            return Err(Error::input(why));
+        }
         // Not in checkpoint format 1: a digital servo's held torque and phase, torque targets.
         if self.servo_every.iter().any(Option::is_some) {
             return Err(Error::input(

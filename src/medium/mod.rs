@@ -7,6 +7,7 @@ pub mod contact_law;
 pub mod dem;
 pub mod floor;
 pub mod grains;
+pub mod lammps;
 pub mod rft;
 pub mod vacuum;
 
@@ -19,7 +20,7 @@ use crate::step::{LinkShapes, LinkState, Wrench};
 /// Per step the simulation calls `link_wrenches` with the links' state at time t (the medium
 /// stores the reactions on itself), steps the robot, then calls `advance`.
 pub trait Medium: Send {
-    /// Scene keyword of this medium ("vacuum", "floor", "dem", "rft").
+    /// Scene keyword of this medium ("vacuum", "floor", "dem", "lammps", "rft").
     fn kind(&self) -> &'static str;
 
     /// Wrench on every link at time `time`. `out` has one entry per link and is zeroed by
@@ -74,6 +75,12 @@ pub trait Medium: Send {
     /// DEM's neighbour rebuilds; a resumed run counts from its resume, like its timers.
     fn work_counts(&self) -> Vec<(&'static str, u64)> {
         Vec::new()
+    }
+
+    /// Why this medium's state cannot go into a checkpoint (`None`: it can). The LAMMPS
+    /// medium's grains live in LAMMPS, spread over the ranks.
+    fn checkpoint_refusal(&self) -> Option<String> {
+        None
     }
 
     /// Appends the medium's dynamic state to a checkpoint (nothing for stateless media: vacuum,

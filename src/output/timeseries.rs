@@ -16,17 +16,21 @@ pub struct TimeSeries {
     row: String,
     /// Bytes written so far (the file's length).
     written: u64,
+    /// The medium's wrench on each link in every row (`output.link_wrenches`).
+    wrenches: bool,
 }
 
 impl TimeSeries {
-    /// Creates the file and writes the header for `sim`'s joints.
-    pub fn create(path: &Path, sim: &Simulation) -> Result<Self> {
+    /// Creates the file and writes the header for `sim`'s joints (and, with `wrenches`, the
+    /// medium's wrench on each link: `<link>_fx_n` … `<link>_tz_n_m`).
+    pub fn create(path: &Path, sim: &Simulation, wrenches: bool) -> Result<Self> {
         let file = File::create(path).map_err(|e| Error::io(path, e))?;
         let mut ts = TimeSeries {
             file,
             path: path.to_path_buf(),
             row: String::new(),
             written: 0,
+            wrenches,
         };
         let mut header = String::from("time_s,com_x_m,com_y_m,com_z_m,heading_rad");
         for j in &sim.model.joints {
@@ -39,6 +43,15 @@ impl TimeSeries {
         if sim.medium().active_fraction().is_some() {
             header.push_str(",active_fraction");
         }
+        if wrenches {
+            for l in &sim.model.links {
+                let n = &l.name;
+                let _ = write!(
+                    header,
+                    ",{n}_fx_n,{n}_fy_n,{n}_fz_n,{n}_tx_n_m,{n}_ty_n_m,{n}_tz_n_m"
+                );
+            }
+        }
         header.push('\n');
         ts.write(&header)?;
         Ok(ts)
@@ -46,7 +59,7 @@ impl TimeSeries {
 
     /// Reopens a file a checkpoint left at `len` bytes (the header and the rows up to the
     /// checkpoint): rows a run wrote after its last checkpoint are cut, new rows appended.
-    pub fn resume(path: &Path, len: u64) -> Result<Self> {
+    pub fn resume(path: &Path, len: u64, wrenches: bool) -> Result<Self> {
         let file = std::fs::OpenOptions::new()
             .write(true)
             .open(path)
@@ -65,6 +78,7 @@ impl TimeSeries {
             path: path.to_path_buf(),
             row: String::new(),
             written: len,
+            wrenches,
         };
         use std::io::Seek;
         ts.file
@@ -124,6 +138,17 @@ impl TimeSeries {
         }
         if let Some(a) = sim.medium().active_fraction() {
             let _ = write!(row, ",{a:.6}");
+        }
+        if self.wrenches {
+            // shortest round-trip form: two engines' wrenches compare to the last bit
+            for w in sim.medium_wrenches() {
+                let (f, t) = (w.force, w.torque);
+                let _ = write!(
+                    row,
+                    ",{:e},{:e},{:e},{:e},{:e},{:e}",
+                    f.x, f.y, f.z, t.x, t.y, t.z
+                );
+            }
         }
         row.push('\n');
         let r = self.write(&row);

@@ -55,7 +55,7 @@ impl Recorders {
         let series_path = out_dir.join("timeseries.csv");
         let series = match resumed {
             None => {
-                let series = TimeSeries::create(&series_path, sim)?;
+                let series = TimeSeries::create(&series_path, sim, scene.output.link_wrenches)?;
                 metrics.record_com(sim.time(), sim.com());
                 midline.maybe_record(sim);
                 tracking.maybe_record(sim);
@@ -85,7 +85,7 @@ impl Recorders {
                     (None, None) => {}
                     _ => return Err(bad("frames on in one of scene and checkpoint only")),
                 }
-                TimeSeries::resume(&series_path, ck.timeseries_len)?
+                TimeSeries::resume(&series_path, ck.timeseries_len, scene.output.link_wrenches)?
             }
         };
         let t = &scene.time;

@@ -5,6 +5,7 @@ pub use crate::control::trajectory::Interpolation;
 use crate::error::Result;
 use crate::medium::build::{MediumPlan, SceneContext};
 use crate::medium::dem::DemPlan;
+use crate::medium::lammps::LammpsPlan;
 // Each medium's section lives with the medium; re-exported where the schema is read.
 pub use crate::medium::dem::{ActiveRegionSection, DemSection, Replicate};
 pub use crate::medium::floor::FloorSection;
@@ -226,6 +227,8 @@ pub enum MediumSection {
     Floor(FloorSection),
     /// A DEM bed of spheres coupled to the robot (`medium::dem`).
     Dem(DemSection),
+    /// The same bed integrated by LAMMPS, under MPI (`medium::lammps`, feature `lammps`).
+    Lammps(DemSection),
     /// Resistive force theory (`medium::rft`).
     Rft(RftSection),
 }
@@ -237,6 +240,7 @@ impl MediumSection {
             MediumSection::Vacuum {} => "vacuum",
             MediumSection::Floor(_) => "floor",
             MediumSection::Dem(_) => "dem",
+            MediumSection::Lammps(_) => "lammps",
             MediumSection::Rft(_) => "rft",
         }
     }
@@ -248,6 +252,7 @@ impl MediumSection {
             MediumSection::Vacuum {} => Box::new(Vacuum),
             MediumSection::Floor(s) => Box::new(s.clone()),
             MediumSection::Dem(s) => Box::new(DemPlan::new(s, ctx)?),
+            MediumSection::Lammps(s) => Box::new(LammpsPlan::new(s, ctx)?),
             MediumSection::Rft(s) => Box::new(RftPlan::new(s, ctx)),
         })
     }
@@ -273,6 +278,10 @@ pub struct OutputSection {
     /// VTK frames (robot shapes and particles) per simulated second for ParaView; 0 = none.
     #[serde(default)]
     pub frames_hz: f64,
+    /// Also write the medium's wrench on every link (force and torque about its COM, world
+    /// frame, full precision) into `timeseries.csv`, for comparing media and engines.
+    #[serde(default)]
+    pub link_wrenches: bool,
 }
 
 fn default_sample_hz() -> f64 {
@@ -284,6 +293,7 @@ impl Default for OutputSection {
         OutputSection {
             sample_hz: default_sample_hz(),
             frames_hz: 0.0,
+            link_wrenches: false,
         }
     }
 }

@@ -196,6 +196,18 @@ pub fn validate(scene: &Scene, source: &str) -> Result<()> {
             verlet_skin,
             active_region,
             pair_precision: _,
+        })
+        | MediumSection::Lammps(DemSection {
+            bed,
+            bed_spec,
+            bed_replicate,
+            mu_body_particle,
+            contact,
+            threads,
+            burial_depth_m,
+            verlet_skin,
+            active_region,
+            pair_precision: _,
         }) => {
             contact.validate(&format!("scene {source}: medium.contact"))?;
             if let Some(ar) = active_region {
@@ -245,7 +257,8 @@ pub fn validate(scene: &Scene, source: &str) -> Result<()> {
                 return Err(c.fail(
                     "gravity_m_s2",
                     format!("{g:?}"),
-                    "with medium.kind = \"dem\" gravity must point along −z (or be zero)",
+                    "with a grain bed (medium.kind = \"dem\" or \"lammps\") gravity must point \
+                     along −z (or be zero)",
                 ));
             }
         }

@@ -1,0 +1,89 @@
+//! The LAMMPS input that sets up the grains: the bed's box and atoms (`read_data`), the
+//! paper's law mapped onto `pair granular` exactly as the peers' `contact.lmp` maps it (and
+//! as `configs/lammps/rod_drag.lmp` runs it), with `limit_damping`, the native law's Fn ≥ 0
+//! clamp, on every contact, gravity, velocity-Verlet with rotation (`nve/sphere`), and the
+//! `fix external` through which sandswim's coupling pushes the grains.
+//!
+//! The one difference from the native law: LAMMPS's `linear_nohistory` friction ramp is
+//! capped only by x_γt·Gn·√δ·|vt|, without the native law's slip-speed scale v_reg (1e-4
+//! m/s), which lowers the ramp at the lightest contacts (README "Beyond one machine").
+
+use super::engine::LammpsBed;
+use crate::medium::grains::ContactParams;
+use std::f64::consts::PI;
+
+/// The id of the `fix external` that carries the robot's forces.
+pub const FIX_ID: &str = "sandswim_robot";
+
+/// One command per line.
+#[allow(clippy::too_many_arguments)]
+pub fn input(
+    data: &str,
+    bed: &LammpsBed,
+    c: &ContactParams,
+    d: f64,
+    rho: f64,
+    gravity: f64,
+    dt: f64,
+    skin: f64,
+) -> String {
+    let (r, m) = (0.5 * d, rho * PI / 6.0 * d.powi(3));
+    // grain–grain: Reff = d/4, meff = m/2; grain–wall: Reff = r, meff = m (contact.lmp)
+    let (reff, meff) = (0.25 * d, 0.5 * m);
+    let kn = c.k / reff.sqrt();
+    let etan = c.gn / (meff * reff.sqrt());
+    let knw = c.k / r.sqrt();
+    let etaw = c.gn / (m * r.sqrt());
+    let law = |kn: f64, eta: f64, mu: f64| {
+        format!(
+            "hertz {kn:.17e} {eta:.17e} tangential linear_nohistory {:.17e} {mu:.17e} \
+             damping viscoelastic limit_damping",
+            c.x_gt
+        )
+    };
+    let side = |p: bool| if p { "p" } else { "f" };
+    let mut s = String::new();
+    let mut line = |l: String| {
+        s.push_str(&l);
+        s.push('\n');
+    };
+    line("units si".into());
+    line("atom_style sphere".into());
+    line("atom_modify map array".into());
+    // the top grows with the grains (m): nothing is lost upwards
+    line(format!(
+        "boundary {} {} fm",
+        side(bed.periodic[0]),
+        side(bed.periodic[1])
+    ));
+    line("comm_modify vel yes".into());
+    line("newton off".into());
+    line(format!("read_data {data}"));
+    line("pair_style granular".into());
+    line(format!("pair_coeff * * {}", law(kn, etan, c.mu_pp)));
+    let wall = law(knw, etaw, c.mu_wall);
+    line(format!(
+        "fix floor all wall/gran granular {wall} zplane 0.0 NULL"
+    ));
+    for (a, name) in [(0, "x"), (1, "y")] {
+        if !bed.periodic[a] {
+            line(format!(
+                "fix wall{name} all wall/gran granular {wall} {name}plane 0.0 {:.17e}",
+                bed.size[a]
+            ));
+        }
+    }
+    line(format!("neighbor {:.17e} bin", skin * d));
+    line("neigh_modify delay 0 every 1 check yes".into());
+    line(format!("timestep {dt:.17e}"));
+    line("fix integrate all nve/sphere".into());
+    if gravity != 0.0 {
+        line(format!(
+            "fix gravity all gravity {gravity:.17e} vector 0 0 -1"
+        ));
+    }
+    line(format!("fix {FIX_ID} all external pf/callback 1 1"));
+    line("thermo_style custom step".into());
+    line("thermo 0".into());
+    s
+}
