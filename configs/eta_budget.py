@@ -117,8 +117,16 @@ def write_svg(path, rows, peer):
         for v, end, colour in ((l, ends[0], "#1565c0"), (hh, ends[1], "#c62828")):
             x0, x1 = sorted((x(b), x(v)))
             s.append(f'<rect x="{x0:.1f}" y="{y}" width="{max(x1 - x0, 1):.1f}" height="{bar_h}" fill="{colour}" fill-opacity="0.75"/>')
-            anchor, dx = ("start", 4) if v >= b else ("end", -4)
-            s.append(f'<text x="{x(v) + dx:.1f}" y="{y + bar_h * 0.7:.1f}" text-anchor="{anchor}" font-size="11">{end}: {v:.3f}</text>')
+        if (l - b) * (hh - b) > 0:
+            # both ends on one side: one label beyond the farther end, the nearer end first
+            near, far = sorted(((l, ends[0]), (hh, ends[1])), key=lambda e: abs(e[0] - b))
+            anchor, dx = ("start", 4) if far[0] >= b else ("end", -4)
+            s.append(f'<text x="{x(far[0]) + dx:.1f}" y="{y + bar_h * 0.7:.1f}" text-anchor="{anchor}" font-size="11">'
+                     f'{near[1]}: {near[0]:.3f}, {far[1]}: {far[0]:.3f}</text>')
+        else:
+            for v, end in ((l, ends[0]), (hh, ends[1])):
+                anchor, dx = ("start", 4) if v >= b else ("end", -4)
+                s.append(f'<text x="{x(v) + dx:.1f}" y="{y + bar_h * 0.7:.1f}" text-anchor="{anchor}" font-size="11">{end}: {v:.3f}</text>')
         s.append(f'<line x1="{x(b):.1f}" y1="{y - 2}" x2="{x(b):.1f}" y2="{y + bar_h + 2}" stroke="black"/>')
     axis_y = top + len(rows) * (bar_h + gap) + 5
     s.append(f'<line x1="{left}" y1="{axis_y}" x2="{w - right}" y2="{axis_y}" stroke="black"/>')
