@@ -137,6 +137,10 @@ pub struct ContactOverrides {
     /// Particle–wall (floor, side walls) friction, ≥ 0.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub mu_wall: Option<f64>,
+    /// Slip-speed scale of the friction ramp (m/s), > 0: how the law treats near-zero slip
+    /// (every contact: grain–grain, wall, body).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub v_reg: Option<f64>,
 }
 
 impl ContactOverrides {
@@ -151,6 +155,7 @@ impl ContactOverrides {
         set(&mut params.gn, self.gn);
         set(&mut params.mu_pp, self.mu_pp);
         set(&mut params.mu_wall, self.mu_wall);
+        set(&mut params.v_reg, self.v_reg);
     }
 
     /// Checks each given value's range; `what` names the section for the message (e.g.
@@ -180,6 +185,12 @@ impl ContactOverrides {
                 self.mu_wall,
                 "a finite number ≥ 0",
                 self.mu_wall.is_some_and(|v| v >= 0.0),
+            ),
+            (
+                "v_reg",
+                self.v_reg,
+                "a finite number > 0 (m/s)",
+                self.v_reg.is_some_and(|v| v > 0.0),
             ),
         ];
         for (name, value, valid, ok) in fields {

@@ -32,6 +32,12 @@ impl LammpsPlan {
                  false, and compare with kind = \"dem\" run the same way"
             )));
         }
+        if let Some(v) = section.contact.v_reg {
+            return Err(Error::input(format!(
+                "scene {source}: medium.contact.v_reg = {v}: LAMMPS's friction ramp has no \
+                 slip-speed scale (it is the native law as v_reg → 0); remove the key"
+            )));
+        }
         if section.pair_precision != PairPrecision::F64 {
             return Err(Error::input(format!(
                 "scene {source}: medium.pair_precision = \"{}\": LAMMPS computes the grain law \

@@ -57,7 +57,6 @@ pub fn input(
         side(bed.periodic[1])
     ));
     line("comm_modify vel yes".into());
-    line("newton off".into());
     line(format!("read_data {data}"));
     line("pair_style granular".into());
     line(format!("pair_coeff * * {}", law(kn, etan, c.mu_pp)));
