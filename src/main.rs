@@ -229,8 +229,13 @@ fn main() -> ExitCode {
         }
     };
     // under mpirun every rank runs the whole program (README "Beyond one machine")
-    if sandswim::parallel::launched_by_mpi() && cfg!(feature = "lammps") {
-        if let Err(e) = sandswim::parallel::init() {
+    if sandswim::parallel::launched_by_mpi() {
+        if !cfg!(feature = "lammps") {
+            eprintln!(
+                "warning: started by an MPI launcher, but this sandswim was built without the \
+                 \"lammps\" feature: every process runs the whole scene alone"
+            );
+        } else if let Err(e) = sandswim::parallel::init() {
             eprintln!("error: {e}");
             return ExitCode::from(e.exit_code() as u8);
         }
@@ -241,6 +246,11 @@ fn main() -> ExitCode {
             let (rank, ranks) = (sandswim::parallel::rank(), sandswim::parallel::size());
             if ranks > 1 {
                 eprintln!("error (MPI rank {rank} of {ranks}): {e}");
+                // An error one rank found alone leaves the others waiting in a collective
+                // call: end them all, after a moment in which the other ranks' own messages
+                // (a collective error is reported by every rank) reach the terminal.
+                std::thread::sleep(std::time::Duration::from_secs(1));
+                sandswim::parallel::abort_others(e.exit_code());
             } else {
                 eprintln!("error: {e}");
             }

@@ -185,30 +185,20 @@ pub fn validate(scene: &Scene, source: &str) -> Result<()> {
             c.non_negative("medium.gn", *gn)?;
             c.positive("medium.slip_regularisation_m_s", *slip_regularisation_m_s)?;
         }
-        MediumSection::Dem(DemSection {
-            bed,
-            bed_spec,
-            bed_replicate,
-            mu_body_particle,
-            contact,
-            threads,
-            burial_depth_m,
-            verlet_skin,
-            active_region,
-            pair_precision: _,
-        })
-        | MediumSection::Lammps(DemSection {
-            bed,
-            bed_spec,
-            bed_replicate,
-            mu_body_particle,
-            contact,
-            threads,
-            burial_depth_m,
-            verlet_skin,
-            active_region,
-            pair_precision: _,
-        }) => {
+        // the LAMMPS medium reads the DEM's section (its own refusals: `medium::lammps::build`)
+        MediumSection::Dem(section) | MediumSection::Lammps(section) => {
+            let DemSection {
+                bed,
+                bed_spec,
+                bed_replicate,
+                mu_body_particle,
+                contact,
+                threads,
+                burial_depth_m,
+                verlet_skin,
+                active_region,
+                pair_precision: _,
+            } = section;
             contact.validate(&format!("scene {source}: medium.contact"))?;
             if let Some(ar) = active_region {
                 // grain size is not known before the bed is read: check with a nominal one

@@ -49,7 +49,6 @@ pub fn input(
     };
     line("units si".into());
     line("atom_style sphere".into());
-    line("atom_modify map array".into());
     // the top grows with the grains (m): nothing is lost upwards
     line(format!(
         "boundary {} {} fm",
