@@ -83,24 +83,18 @@ impl Medium for DemMedium {
             .world
             .in_pool(|w| coupler.couple(w, links, shapes, law, out));
         self.coupling_s += start.elapsed().as_secs_f64();
-        if let Some(t) = self.last.tunnel {
-            let frac = self.world.config().watchdog.max_tunnel_fraction;
-            if t.inside || t.ratio > frac {
-                let w = &self.world;
-                let name = shapes.get(t.link).map_or("?", |s| s.name.as_str());
-                return Err(super::watchdog::tunnelling(
-                    w.step_count(),
-                    w.time(),
-                    t.id,
-                    t.pos,
-                    name,
-                    t.thinnest,
-                    t.rel_speed,
-                    t.inside,
-                    frac,
-                    w.dt(),
-                ));
-            }
+        let frac = self.world.config().watchdog.max_tunnel_fraction;
+        if let Some(t) = self.last.tunnel.filter(|t| t.trips(frac)) {
+            let w = &self.world;
+            let name = shapes.get(t.link).map_or("?", |s| s.name.as_str());
+            return Err(super::watchdog::tunnelling(
+                &t,
+                name,
+                w.step_count(),
+                w.time(),
+                frac,
+                w.dt(),
+            ));
         }
         if self.first {
             self.first = false;

@@ -44,6 +44,7 @@ use super::particles::Particles;
 use crate::error::Error;
 use crate::math::Vector;
 use crate::medium::grains::contact::hertz_collision_time;
+use crate::medium::grains::TunnelCandidate;
 use serde::{Deserialize, Serialize};
 
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -309,20 +310,24 @@ pub fn check_step_motion(
     )))
 }
 
-/// A particle passing through a robot segment: what stopped the run.
-#[allow(clippy::too_many_arguments)]
+/// A particle passing through a robot segment (`t`, found by the coupling next to link
+/// `link`, whose verdict [`TunnelCandidate::trips`] gave): what stopped the run.
 pub fn tunnelling(
+    t: &TunnelCandidate,
+    link: &str,
     step: u64,
     time: f64,
-    id: u32,
-    pos: Vector,
-    link: &str,
-    thinnest: f64,
-    rel_speed: f64,
-    inside: bool,
     fraction: f64,
     dt: f64,
 ) -> Error {
+    let TunnelCandidate {
+        id,
+        pos,
+        thinnest,
+        rel_speed,
+        inside,
+        ..
+    } = *t;
     let what = if inside {
         format!(
             "has its centre inside the segment (relative speed {rel_speed:.3e} m/s): it is \

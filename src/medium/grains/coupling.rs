@@ -72,6 +72,13 @@ pub struct TunnelCandidate {
 }
 
 impl TunnelCandidate {
+    /// Whether this candidate stops the run: its centre is inside the shape, or it moves more
+    /// than `fraction` of the shape's thinnest dimension per step (the watchdog's
+    /// `max_tunnel_fraction`).
+    pub fn trips(&self, fraction: f64) -> bool {
+        self.inside || self.ratio > fraction
+    }
+
     fn worse_than(&self, o: &TunnelCandidate) -> bool {
         (self.inside, self.ratio) > (o.inside, o.ratio)
     }

@@ -398,7 +398,7 @@ impl Medium for LammpsMedium {
         self.first = false;
         // this rank's wrenches and its tunnelling verdict, summed over the ranks
         let frac = self.max_tunnel_fraction;
-        let tunnel = ctx.stats.tunnel.filter(|t| t.inside || t.ratio > frac);
+        let tunnel = ctx.stats.tunnel.filter(|t| t.trips(frac));
         self.buf.clear();
         for w in &ctx.out {
             self.buf.extend([w.force.x, w.force.y, w.force.z]);
@@ -417,18 +417,7 @@ impl Medium for LammpsMedium {
             return Err(match tunnel {
                 Some(t) => {
                     let name = shapes.get(t.link).map_or("?", |s| s.name.as_str());
-                    watchdog::tunnelling(
-                        step,
-                        time,
-                        t.id,
-                        t.pos,
-                        name,
-                        t.thinnest,
-                        t.rel_speed,
-                        t.inside,
-                        frac,
-                        ctx.dt,
-                    )
+                    watchdog::tunnelling(&t, name, step, time, frac, ctx.dt)
                 }
                 None => Error::run(format!(
                     "a grain tunnelled through the robot at step {step} (t = {time:.6} s) on \
