@@ -168,3 +168,47 @@ dt_s = 4e-5
     // the others keep the bed's values (the peer bed: LAMMPS' contact.lmp)
     assert_eq!((p["gn"], p["mu_wall"], p["mu_bp"]), (5.0, 0.27, 0.27));
 }
+
+#[test]
+fn the_tangential_spring_is_refused_by_the_native_dem_and_range_checked() {
+    let scene = |kind: &str, history: &str| {
+        format!(
+            r#"
+[robot]
+urdf = "builtin:sandfish7"
+[controller]
+kind = "wave"
+frequency_hz = 1.0
+joint_amplitude_rad = 0.5
+[medium]
+kind = "{kind}"
+bed = "tests/fixtures/bed_plastic6mm.data.gz"
+tangential_history = {history}
+[time]
+duration_s = 0.001
+dt_s = 4e-5
+"#
+        )
+    };
+    let load = |s: String| LoadedScene::from_str(&s, "t", Some(".".into()), &[]);
+    // the native DEM keeps no per-contact state: refused by name, pointing to the engine
+    // that has the spring
+    let e = load(scene("dem", "{}")).err().expect("refused").to_string();
+    assert!(
+        e.contains("medium.tangential_history") && e.contains("\"lammps\""),
+        "{e}"
+    );
+    let e = load(scene("lammps", "{ poisson_ratio = 0.7 }"))
+        .err()
+        .expect("ν > 0.5 refused")
+        .to_string();
+    assert!(
+        e.contains("medium.tangential_history.poisson_ratio = 0.7"),
+        "{e}"
+    );
+    let e = load(scene("lammps", "{ stiffness = 1.0 }"))
+        .err()
+        .expect("unknown key refused")
+        .to_string();
+    assert!(e.contains("stiffness"), "{e}");
+}

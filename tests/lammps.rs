@@ -210,3 +210,42 @@ fn the_lammps_medium_refuses_an_active_region() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("active_region"), "{err}");
 }
+
+#[test]
+fn the_tangential_spring_reaches_lammps_and_is_the_same_on_one_and_two_ranks() {
+    // The spring's state lives on each contact (LAMMPS keeps it across list rebuilds and
+    // ranks): splitting the bed over two ranks must give the one-rank wrenches to round-off,
+    // and the spring must change them (the first steps load contacts that were at rest, where
+    // the sliding law's friction is its slip ramp and the spring's is kt·a·ξ).
+    let tmp = tempfile::tempdir().unwrap();
+    let d = tmp.path();
+    let scene = swim_scene(d, "lammps", 20);
+    let run = |np: usize, name: &str, spring: bool| {
+        let o = d.join(name);
+        let mut args = vec!["run", scene.to_str().unwrap(), "--out", o.to_str().unwrap()];
+        if spring {
+            args.extend(["--set", "medium.tangential_history={}"]);
+        }
+        sandswim(np, &args);
+        o
+    };
+    let sliding = run(1, "sliding", false);
+    let one = run(1, "spring1", true);
+    let two = run(2, "spring2", true);
+    for (k, &(diff, norm)) in wrench_differences(&one, &two).iter().enumerate() {
+        assert!(
+            diff <= 1e-12 * norm || diff == 0.0,
+            "step {k}: spring, 1 vs 2 ranks {diff:e} of {norm:e}"
+        );
+    }
+    let change = wrench_differences(&sliding, &one);
+    let (diff, norm) = change[change.len() - 1];
+    assert!(
+        diff > 1e-6 * norm,
+        "the spring left the wrenches unchanged: {diff:e} of {norm:e}"
+    );
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(one.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(s["medium_parameters"]["tangential_history"], 1.0);
+    assert_eq!(s["medium_parameters"]["poisson_ratio"], 0.35);
+}

@@ -198,8 +198,20 @@ pub fn validate(scene: &Scene, source: &str) -> Result<()> {
                 verlet_skin,
                 active_region,
                 pair_precision: _,
+                tangential_history,
             } = section;
             contact.validate(&format!("scene {source}: medium.contact"))?;
+            if let Some(t) = tangential_history {
+                t.validate(&format!("scene {source}: medium.tangential_history"))?;
+                if matches!(scene.medium, MediumSection::Dem(_)) {
+                    return Err(Error::input(format!(
+                        "scene {source}: medium.tangential_history: the native DEM has no \
+                         tangential spring (it keeps no per-contact state); run it with \
+                         medium.kind = \"lammps\" (README \"Beyond one machine\"), or remove \
+                         the key for the paper's sliding law"
+                    )));
+                }
+            }
             if let Some(ar) = active_region {
                 // grain size is not known before the bed is read: check with a nominal one
                 // (only wake_distance_m depends on it, and that is checked when given)

@@ -4,6 +4,7 @@
 //! medium.
 
 use super::{ActivityParams, ContactOverrides, PairPrecision, DEFAULT_SKIN};
+use crate::medium::grains::TangentialHistory;
 use serde::{Deserialize, Serialize};
 
 /// A DEM bed of spheres coupled to the robot (`medium::grains::coupling`,
@@ -33,6 +34,11 @@ pub struct DemSection {
     /// studies without re-pouring (README "Contact parameters for one run").
     #[serde(default)]
     pub contact: ContactOverrides,
+    /// A tangential spring with history on the grain contacts (Hertz–Mindlin; see
+    /// [`TangentialHistory`]). Absent = the paper's sliding law; `{}` = on with the defaults.
+    /// Only `kind = "lammps"` has it (the native DEM keeps no per-contact state).
+    #[serde(default)]
+    pub tangential_history: Option<TangentialHistory>,
     /// DEM worker threads.
     #[serde(default = "one_thread")]
     pub threads: usize,

@@ -206,6 +206,69 @@ impl ContactOverrides {
     }
 }
 
+/// A tangential spring with history on the grain–grain and grain–wall contacts
+/// (`medium.tangential_history`; absent = the paper's sliding law, Eq. 2, which has none).
+///
+/// The sliding law opposes the slip *velocity*: a contact that does not slip carries no
+/// friction, so a sheared packing creeps instead of sticking. The standard remedy (Cundall &
+/// Strack 1979; Mindlin 1949 for Hertzian spheres) is an elastic tangential displacement ξ
+/// accumulated over the contact's life: `Ft = −kt·a·ξ − γt·vt`, truncated at µ·Fn (ξ
+/// rescaled to the cap while slipping). Here it is the Hertz–Mindlin companion of the paper's
+/// normal law, so it adds no free stiffness: for equal elastic spheres (and a sphere on a
+/// rigid wall) the tangential stiffness 8G*·a is `3(1 − ν)/(2 − ν)` times the Hertz prefactor
+/// kn = k/√R_eff, with ν the grains' Poisson ratio; the damping γt is `damping`·Gn·√δ, the
+/// normal law's dashpot. LAMMPS runs it exactly (`pair granular … tangential mindlin`); the
+/// native DEM has no per-contact state and refuses it. The robot's skin keeps the sliding law
+/// (µ_bp on a smooth skin).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct TangentialHistory {
+    /// The grains' Poisson ratio ν (default 0.35, a generic hard polymer: polystyrene 0.34,
+    /// PMMA 0.37; the paper's "plastic" is not named). In (−1, 0.5].
+    pub poisson_ratio: f64,
+    /// Tangential dashpot in units of the normal one, Gn·√δ (default 1: the same dashpot).
+    pub damping: f64,
+}
+
+impl Default for TangentialHistory {
+    fn default() -> Self {
+        TangentialHistory {
+            poisson_ratio: 0.35,
+            damping: 1.0,
+        }
+    }
+}
+
+impl TangentialHistory {
+    /// Mindlin's tangential stiffness 8G* over the Hertz prefactor kn (Fn = kn·√R_eff·δ^1.5 =
+    /// (4/3)E*·√R_eff·δ^1.5): with 1/E* = 2(1 − ν²)/E and 1/G* = 2·2(2 − ν)(1 + ν)/E for a pair
+    /// of equal spheres (or half of each for a sphere on a rigid wall), 8G*/kn = 6G*/E* =
+    /// 3(1 − ν)/(2 − ν).
+    pub fn stiffness_over_kn(&self) -> f64 {
+        let nu = self.poisson_ratio;
+        3.0 * (1.0 - nu) / (2.0 - nu)
+    }
+
+    /// Checks ranges; `what` names the section (e.g. "scene s.toml: medium.tangential_history").
+    pub fn validate(&self, what: &str) -> crate::Result<()> {
+        let nu = self.poisson_ratio;
+        if !(nu.is_finite() && nu > -1.0 && nu <= 0.5) {
+            return Err(crate::Error::input(format!(
+                "{what}.poisson_ratio = {nu}: must be in (−1, 0.5] (an elastic solid's Poisson \
+                 ratio)"
+            )));
+        }
+        let x = self.damping;
+        if !(x.is_finite() && x >= 0.0) {
+            return Err(crate::Error::input(format!(
+                "{what}.damping = {x}: must be a finite number ≥ 0 (units of the normal \
+                 dashpot Gn·√δ)"
+            )));
+        }
+        Ok(())
+    }
+}
+
 /// The law for one pair type.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PairParams {
@@ -316,6 +379,43 @@ mod tests {
         // with the LAMMPS cap the slope is x_gt·Gn·√δ
         let (_, t3) = hertz_coulomb_force(1e-4, Vector::Z, Vector::new(1e-6, 0.0, 0.0), &p);
         assert!((t3.length() - 100.0 * 5.0 * 1e-2 * 1e-6).abs() < 1e-18);
+    }
+
+    #[test]
+    fn mindlin_stiffness_ratio_has_the_textbook_limits() {
+        // The incremental stiffnesses are kt = 8G*·a and kn' = dFn/dδ = 2E*·a, so
+        // kt/kn' = 4G*/E* = 2(1 − ν)/(2 − ν): 1 for ν = 0, 2/3 for an incompressible solid,
+        // 0.824 for ν = 0.3 (Mindlin 1949; e.g. Johnson, Contact Mechanics §7.2).
+        for (nu, want) in [(0.0, 1.0), (0.5, 2.0 / 3.0), (0.3, 1.4 / 1.7)] {
+            let h = TangentialHistory {
+                poisson_ratio: nu,
+                ..Default::default()
+            };
+            // kn' = 1.5·kn·a: the ratio to the prefactor is 1.5 times the incremental one
+            let got = h.stiffness_over_kn() / 1.5;
+            assert!((got - want).abs() < 1e-12, "ν {nu}: {got} vs {want}");
+        }
+    }
+
+    #[test]
+    fn tangential_history_ranges_are_checked() {
+        let ok = TangentialHistory::default();
+        assert!(ok.validate("t").is_ok());
+        let bad = TangentialHistory {
+            poisson_ratio: 0.6,
+            ..ok
+        };
+        let e = bad.validate("t").unwrap_err().to_string();
+        assert!(e.contains("t.poisson_ratio = 0.6"), "{e}");
+        let bad = TangentialHistory {
+            damping: -1.0,
+            ..ok
+        };
+        assert!(bad
+            .validate("t")
+            .unwrap_err()
+            .to_string()
+            .contains("damping"));
     }
 
     #[test]

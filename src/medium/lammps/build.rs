@@ -80,6 +80,7 @@ impl MediumPlan for LammpsPlan {
         let medium = LammpsMedium::new(
             &bed,
             cfg.contact,
+            self.dem.section.tangential_history,
             cfg.gravity,
             world.dt(),
             self.dem.section.verlet_skin,

@@ -21,7 +21,9 @@ use super::view::{Candidate, LammpsForce, LocalGrains};
 use crate::error::{Error, Result};
 use crate::math::Vector;
 use crate::medium::dem::watchdog;
-use crate::medium::grains::{ContactParams, Coupler, CouplingStats, Grain, PairParams};
+use crate::medium::grains::{
+    ContactParams, Coupler, CouplingStats, Grain, PairParams, TangentialHistory,
+};
 use crate::medium::Medium;
 use crate::parallel;
 use crate::step::{LinkShapes, LinkState, Wrench};
@@ -58,6 +60,8 @@ struct CallbackCtx {
 pub struct LammpsMedium {
     ctx: Box<CallbackCtx>,
     params: ContactParams,
+    /// The tangential spring, when the scene asks for it (recorded in the summary).
+    history: Option<TangentialHistory>,
     first: bool,
     natoms: usize,
     max_tunnel_fraction: f64,
@@ -120,6 +124,7 @@ impl LammpsMedium {
     pub fn new(
         bed: &LammpsBed,
         params: ContactParams,
+        history: Option<TangentialHistory>,
         gravity: f64,
         dt: f64,
         skin: f64,
@@ -168,6 +173,7 @@ impl LammpsMedium {
             &data.to_string_lossy(),
             bed,
             &params,
+            history.as_ref(),
             d,
             rho,
             gravity,
@@ -199,6 +205,7 @@ impl LammpsMedium {
         Ok(LammpsMedium {
             ctx,
             params,
+            history,
             first: true,
             natoms,
             max_tunnel_fraction,
@@ -475,7 +482,7 @@ impl Medium for LammpsMedium {
 
     fn parameters(&self) -> Vec<(&'static str, f64)> {
         let c = &self.params;
-        vec![
+        let mut p = vec![
             ("k", c.k),
             ("gn", c.gn),
             ("mu_pp", c.mu_pp),
@@ -484,7 +491,16 @@ impl Medium for LammpsMedium {
             ("v_reg_m_s", 0.0),
             ("x_gt", c.x_gt),
             ("mpi_ranks", parallel::size() as f64),
-        ]
+        ];
+        // the tangential spring's constants, only when it is on (`medium.tangential_history`)
+        if let Some(h) = &self.history {
+            p.extend([
+                ("tangential_history", 1.0),
+                ("poisson_ratio", h.poisson_ratio),
+                ("tangential_damping", h.damping),
+            ]);
+        }
+        p
     }
 
     fn stage_seconds(&self) -> Vec<(&'static str, f64)> {

@@ -7,9 +7,15 @@
 //! The one difference from the native law: LAMMPS's `linear_nohistory` friction ramp is
 //! capped only by x_γt·Gn·√δ·|vt|, without the native law's slip-speed scale v_reg (1e-4
 //! m/s), which lowers the ramp at the lightest contacts (README "Beyond one machine").
+//!
+//! With `medium.tangential_history` the friction is `tangential mindlin kt x µ` instead, on
+//! grains and walls alike: LAMMPS keeps each contact's tangential displacement ξ (carried
+//! across neighbour-list rebuilds and ranks) and applies `−kt·a·ξ − x·Gn·√δ·vt` capped at
+//! µ·Fn, with a = √(R_eff·δ) and kt the Hertz–Mindlin stiffness of the paper's k
+//! ([`TangentialHistory::stiffness_over_kn`] times kn).
 
 use super::engine::LammpsBed;
-use crate::medium::grains::ContactParams;
+use crate::medium::grains::{ContactParams, TangentialHistory};
 use std::f64::consts::PI;
 
 /// The id of the `fix external` that carries the robot's forces.
@@ -21,6 +27,7 @@ pub fn input(
     data: &str,
     bed: &LammpsBed,
     c: &ContactParams,
+    history: Option<&TangentialHistory>,
     d: f64,
     rho: f64,
     gravity: f64,
@@ -35,10 +42,19 @@ pub fn input(
     let knw = c.k / r.sqrt();
     let etaw = c.gn / (m * r.sqrt());
     let law = |kn: f64, eta: f64, mu: f64| {
+        let tangential = match history {
+            None => format!("linear_nohistory {:.17e} {mu:.17e}", c.x_gt),
+            // mindlin multiplies kt by the contact radius a; its damping is x times the
+            // normal dashpot (viscoelastic: η·m_eff·a = Gn·√δ with the η above)
+            Some(h) => format!(
+                "mindlin {:.17e} {:.17e} {mu:.17e}",
+                h.stiffness_over_kn() * kn,
+                h.damping
+            ),
+        };
         format!(
-            "hertz {kn:.17e} {eta:.17e} tangential linear_nohistory {:.17e} {mu:.17e} \
-             damping viscoelastic limit_damping",
-            c.x_gt
+            "hertz {kn:.17e} {eta:.17e} tangential {tangential} damping viscoelastic \
+             limit_damping"
         )
     };
     let side = |p: bool| if p { "p" } else { "f" };
@@ -84,4 +100,57 @@ pub fn input(
     line("thermo_style custom step".into());
     line("thermo 0".into());
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn coeff(script: &str, prefix: &str) -> Vec<String> {
+        let line = script
+            .lines()
+            .find(|l| l.starts_with(prefix))
+            .unwrap_or_else(|| panic!("no `{prefix}` in\n{script}"));
+        line.split_whitespace().map(String::from).collect()
+    }
+
+    /// The number after `word` in a LAMMPS command.
+    fn after(words: &[String], word: &str, k: usize) -> f64 {
+        let i = words.iter().position(|w| w == word).unwrap();
+        words[i + k].parse().unwrap()
+    }
+
+    #[test]
+    fn the_spring_is_mindlin_with_the_hertz_stiffness_of_the_papers_k() {
+        let bed = LammpsBed {
+            states: Vec::new(),
+            size: [0.12, 0.12, 0.2],
+            periodic: [true, false],
+        };
+        let c = ContactParams::default();
+        let (d, rho) = (0.006, 1030.0);
+        let sliding = input("b.data", &bed, &c, None, d, rho, 9.81, 4e-5, 0.1);
+        let h = TangentialHistory::default();
+        let spring = input("b.data", &bed, &c, Some(&h), d, rho, 9.81, 4e-5, 0.1);
+        // without it, the peers' friction ramp, unchanged
+        let pair = coeff(&sliding, "pair_coeff");
+        assert_eq!(after(&pair, "linear_nohistory", 1), c.x_gt);
+        assert_eq!(after(&pair, "linear_nohistory", 2), c.mu_pp);
+        // with it, on grains and on each wall: kt = 3(1 − ν)/(2 − ν)·kn, kn the Hertz prefactor
+        for (prefix, mu) in [
+            ("pair_coeff", c.mu_pp),
+            ("fix floor", c.mu_wall),
+            ("fix wally", c.mu_wall),
+        ] {
+            let w = coeff(&spring, prefix);
+            let kn = after(&w, "hertz", 1);
+            let kt = after(&w, "mindlin", 1);
+            let nu = h.poisson_ratio;
+            let want = 3.0 * (1.0 - nu) / (2.0 - nu);
+            assert!((kt / kn - want).abs() < 1e-12, "{prefix}: {kt} / {kn}");
+            assert_eq!(after(&w, "mindlin", 2), h.damping);
+            assert_eq!(after(&w, "mindlin", 3), mu);
+            assert!(!w.iter().any(|x| x == "linear_nohistory"), "{prefix}");
+        }
+    }
 }
