@@ -193,22 +193,20 @@ dt_s = 4e-5
     let load = |s: String| LoadedScene::from_str(&s, "t", Some(".".into()), &[]);
     // the native DEM keeps no per-contact state: refused by name, pointing to the engine
     // that has the spring
-    let e = load(scene("dem", "{}")).err().expect("refused").to_string();
+    let refused = |s: String, what: &str| match load(s) {
+        Err(e) => e.to_string(),
+        Ok(_) => panic!("accepted: {what}"),
+    };
+    let e = refused(scene("dem", "{}"), "the spring in the native DEM");
     assert!(
         e.contains("medium.tangential_history") && e.contains("\"lammps\""),
         "{e}"
     );
-    let e = load(scene("lammps", "{ poisson_ratio = 0.7 }"))
-        .err()
-        .expect("ν > 0.5 refused")
-        .to_string();
+    let e = refused(scene("lammps", "{ poisson_ratio = 0.7 }"), "ν > 0.5");
     assert!(
         e.contains("medium.tangential_history.poisson_ratio = 0.7"),
         "{e}"
     );
-    let e = load(scene("lammps", "{ stiffness = 1.0 }"))
-        .err()
-        .expect("unknown key refused")
-        .to_string();
+    let e = refused(scene("lammps", "{ stiffness = 1.0 }"), "an unknown key");
     assert!(e.contains("stiffness"), "{e}");
 }

@@ -162,6 +162,11 @@ fn lammps_bed_is_read_with_its_packing_and_surface() {
     let big = bed.replicate(2, 3).unwrap();
     assert_eq!(big.states.len(), 6 * 10108);
     assert!((big.spec().container.size[1] - 3.0 * 0.1197).abs() < 1e-12);
+    // the geometry alone (for an engine that replicates the grains itself) is the replicated
+    // bed's to the bit: the robot is buried below the same surface by either route
+    let geometry = bed.replicated_geometry(2, 3).unwrap();
+    assert!(geometry.states.is_empty());
+    assert_eq!(geometry.meta, big.meta);
 }
 
 #[test]

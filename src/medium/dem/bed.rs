@@ -324,33 +324,75 @@ impl Bed {
 
     /// Tiles a bed periodic in x and y `rx × ry` times.
     pub fn replicate(&self, rx: usize, ry: usize) -> Result<Bed> {
-        let c = self.meta.spec.container;
-        if !(c.periodic[0] && c.periodic[1]) || rx == 0 || ry == 0 {
-            return Err(Error::input(
-                "only beds periodic in x and y can be replicated, by factors ≥ 1",
-            ));
-        }
+        let spec = self.replicated_spec(rx, ry)?;
         let mut states = Vec::with_capacity(self.states.len() * rx * ry);
-        for j in 0..ry {
-            for i in 0..rx {
-                let off = Vector::new(i as f64 * c.size[0], j as f64 * c.size[1], 0.0);
-                states.extend(self.states.iter().map(|s| ParticleState {
-                    pos: s.pos + off,
-                    ..*s
-                }));
-            }
+        for off in replica_offsets(&self.meta.spec.container, rx, ry) {
+            states.extend(self.states.iter().map(|s| ParticleState {
+                pos: s.pos + off,
+                ..*s
+            }));
         }
-        let mut spec = self.meta.spec.clone();
-        spec.container.size[0] *= rx as f64;
-        spec.container.size[1] *= ry as f64;
-        spec.particles.count = Some(states.len());
-        spec.particles.fill_height = None;
         Ok(Bed::from_states(
             spec,
             states,
             format!("{} replicated {rx}x{ry}", self.meta.source),
         ))
     }
+
+    /// What [`replicate`](Self::replicate) would give — spec, packing fraction, surface height,
+    /// count — without its grains (`states` empty): for an engine that replicates the bed
+    /// itself (LAMMPS's `replicate`), so no process holds the whole bed. The packing and the
+    /// surface are computed over the same copies, streamed, so they are the replicated bed's
+    /// to the bit.
+    pub fn replicated_geometry(&self, rx: usize, ry: usize) -> Result<Bed> {
+        let spec = self.replicated_spec(rx, ry)?;
+        let offsets = replica_offsets(&self.meta.spec.container, rx, ry);
+        let grains = || {
+            offsets
+                .iter()
+                .flat_map(|&off| self.states.iter().map(move |s| (s.pos + off, s.radius)))
+        };
+        let (phi, h) = packing_of(&spec.container, grains);
+        Ok(Bed {
+            meta: BedMeta {
+                format_version: FORMAT_VERSION,
+                packing_fraction: phi,
+                surface_height: h,
+                source: format!("{} replicated {rx}x{ry}", self.meta.source),
+                count: (self.states.len() * rx * ry) as u64,
+                spec,
+            },
+            states: Vec::new(),
+        })
+    }
+
+    /// The spec of this bed tiled `rx × ry` times (refused unless periodic in x and y).
+    fn replicated_spec(&self, rx: usize, ry: usize) -> Result<BedSpec> {
+        let c = self.meta.spec.container;
+        if !(c.periodic[0] && c.periodic[1]) || rx == 0 || ry == 0 {
+            return Err(Error::input(
+                "only beds periodic in x and y can be replicated, by factors ≥ 1",
+            ));
+        }
+        let mut spec = self.meta.spec.clone();
+        spec.container.size[0] *= rx as f64;
+        spec.container.size[1] *= ry as f64;
+        spec.particles.count = Some(self.states.len() * rx * ry);
+        spec.particles.fill_height = None;
+        Ok(spec)
+    }
+}
+
+/// The shifts of the copies of a bed tiled `rx × ry` times, in the copies' id order (x
+/// fastest: copy `j·rx + i` at `(i·Lx, j·Ly)`, as LAMMPS's `replicate` numbers them).
+fn replica_offsets(c: &Container, rx: usize, ry: usize) -> Vec<Vector> {
+    let mut v = Vec::with_capacity(rx * ry);
+    for j in 0..ry {
+        for i in 0..rx {
+            v.push(Vector::new(i as f64 * c.size[0], j as f64 * c.size[1], 0.0));
+        }
+    }
+    v
 }
 
 fn diff(path: &str, a: &serde_json::Value, b: &serde_json::Value, out: &mut Vec<String>) {
@@ -387,21 +429,34 @@ fn diff(path: &str, a: &serde_json::Value, b: &serde_json::Value, out: &mut Vec<
 /// volume (away from the floor layering and the rough surface; the whole `[0, H]` if the bed
 /// is shallower than 5 d̄).
 pub fn packing(c: &Container, states: &[ParticleState]) -> (f64, f64) {
-    if states.is_empty() {
+    packing_of(c, || states.iter().map(|s| (s.pos, s.radius)))
+}
+
+/// [`packing`] over grains given as (centre, radius), read three times.
+fn packing_of<I: Iterator<Item = (Vector, f64)>>(
+    c: &Container,
+    grains: impl Fn() -> I,
+) -> (f64, f64) {
+    let (mut n, mut r_sum) = (0usize, 0.0);
+    for (_, r) in grains() {
+        n += 1;
+        r_sum += r;
+    }
+    if n == 0 {
         return (0.0, 0.0);
     }
-    let d = 2.0 * states.iter().map(|s| s.radius).sum::<f64>() / states.len() as f64;
+    let d = 2.0 * r_sum / n as f64;
     // At most MAX_COLUMNS² columns: a box absurdly wide for its grains (a corrupt input) must
     // not allocate without bound; real beds have ≲ 100 columns a side.
     const MAX_COLUMNS: usize = 4096;
     let nx = ((c.size[0] / (2.0 * d)).floor() as usize).clamp(1, MAX_COLUMNS);
     let ny = ((c.size[1] / (2.0 * d)).floor() as usize).clamp(1, MAX_COLUMNS);
     let mut top = vec![f64::NEG_INFINITY; nx * ny];
-    for s in states {
-        let i = ((s.pos.x.rem_euclid(c.size[0]) / c.size[0] * nx as f64) as usize).min(nx - 1);
-        let j = ((s.pos.y.rem_euclid(c.size[1]) / c.size[1] * ny as f64) as usize).min(ny - 1);
+    for (pos, r) in grains() {
+        let i = ((pos.x.rem_euclid(c.size[0]) / c.size[0] * nx as f64) as usize).min(nx - 1);
+        let j = ((pos.y.rem_euclid(c.size[1]) / c.size[1] * ny as f64) as usize).min(ny - 1);
         let t = &mut top[i + nx * j];
-        *t = t.max(s.pos.z + s.radius);
+        *t = t.max(pos.z + r);
     }
     let filled: Vec<f64> = top.into_iter().filter(|t| t.is_finite()).collect();
     let h = filled.iter().sum::<f64>() / filled.len().max(1) as f64;
@@ -410,10 +465,9 @@ pub fn packing(c: &Container, states: &[ParticleState]) -> (f64, f64) {
     } else {
         (0.0, h)
     };
-    let vol: f64 = states
-        .iter()
-        .filter(|s| s.pos.z >= lo && s.pos.z < hi)
-        .map(|s| 4.0 / 3.0 * PI * s.radius.powi(3))
+    let vol: f64 = grains()
+        .filter(|(pos, _)| pos.z >= lo && pos.z < hi)
+        .map(|(_, r)| 4.0 / 3.0 * PI * r.powi(3))
         .sum();
     (vol / (c.size[0] * c.size[1] * (hi - lo)), h)
 }

@@ -22,6 +22,17 @@ use crate::step::{LinkShapes, LinkState};
 /// `builtin:` specs are never written), before any `bed_replicate`; then replicated
 /// (`"auto"`: the fewest copies for the robot's path, [`auto_replicate`]).
 pub fn scene_bed(sec: &DemSection, ctx: &SceneContext) -> Result<(Bed, String)> {
+    let (tile, hash, [rx, ry]) = scene_tile(sec, ctx)?;
+    if (rx, ry) == (1, 1) {
+        Ok((tile, hash))
+    } else {
+        Ok((tile.replicate(rx, ry)?, hash))
+    }
+}
+
+/// [`scene_bed`] before the copies: the bed as read, its hash, and the copies in x and y
+/// that `bed_replicate` asks for.
+pub fn scene_tile(sec: &DemSection, ctx: &SceneContext) -> Result<(Bed, String, [usize; 2])> {
     let source = ctx.source;
     let (loaded, hash) = load_bed_unreplicated(
         sec.bed.as_deref(),
@@ -35,7 +46,7 @@ pub fn scene_bed(sec: &DemSection, ctx: &SceneContext) -> Result<(Bed, String)> 
         }
         e => e,
     })?;
-    let [rx, ry] = match &sec.bed_replicate {
+    let copies = match &sec.bed_replicate {
         Replicate::Counts(r) => *r,
         Replicate::Auto(_) => {
             let Some(path) = (ctx.swim_path)()? else {
@@ -58,11 +69,7 @@ pub fn scene_bed(sec: &DemSection, ctx: &SceneContext) -> Result<(Bed, String)> 
             r
         }
     };
-    if (rx, ry) == (1, 1) {
-        Ok((loaded, hash))
-    } else {
-        Ok((loaded.replicate(rx, ry)?, hash))
-    }
+    Ok((loaded, hash, copies))
 }
 
 /// Where a DEM scene puts the robot's root: the bed's horizontal centre, or `position_m`'s x, y
@@ -76,6 +83,24 @@ pub fn dem_root_position(bed: &Bed, position_m: [f64; 3], burial_depth_m: f64) -
         (0.5 * size[0], 0.5 * size[1])
     };
     [x, y, bed.meta.surface_height - burial_depth_m]
+}
+
+/// [`dem_root_position`], refused when it puts the robot below the floor (scene `source`).
+pub fn checked_root_position(
+    bed: &Bed,
+    position_m: [f64; 3],
+    burial_depth_m: f64,
+    source: &str,
+) -> Result<[f64; 3]> {
+    let p = dem_root_position(bed, position_m, burial_depth_m);
+    if p[2] <= 0.0 {
+        return Err(Error::input(format!(
+            "scene {source}: medium.burial_depth_m = {burial_depth_m}: puts the robot below the \
+             floor (bed surface at {:.4} m)",
+            bed.meta.surface_height
+        )));
+    }
+    Ok(p)
 }
 
 /// A DEM scene with its bed loaded.
@@ -172,16 +197,8 @@ impl MediumPlan for DemPlan {
 
     /// [`dem_root_position`], refused when it puts the robot below the floor.
     fn root_position(&self, position_m: [f64; 3]) -> Result<[f64; 3]> {
-        let burial_depth_m = self.section.burial_depth_m;
-        let p = dem_root_position(&self.bed, position_m, burial_depth_m);
-        if p[2] <= 0.0 {
-            return Err(Error::input(format!(
-                "scene {}: medium.burial_depth_m = {burial_depth_m}: puts the robot below the \
-                 floor (bed surface at {:.4} m)",
-                self.source, self.bed.meta.surface_height
-            )));
-        }
-        Ok(p)
+        let depth = self.section.burial_depth_m;
+        checked_root_position(&self.bed, position_m, depth, &self.source)
     }
 
     /// [`bed_margin_warnings`] along the robot's path (none without one).

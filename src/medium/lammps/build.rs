@@ -1,17 +1,33 @@
-//! A `kind = "lammps"` scene's medium section → the LAMMPS medium: the bed, burial, margins
-//! and the removal of the grains inside the robot are the DEM's ([`DemPlan`]), so both engines
-//! start from the same grains with the same ids; what LAMMPS cannot do is refused by name.
+//! A `kind = "lammps"` scene's medium section → the LAMMPS medium. The bed is read as the DEM
+//! reads it but never replicated here: LAMMPS reads the bed as it is and makes the copies
+//! itself (`replicate`), each rank holding only its own part, and each rank removes the grains
+//! of its part that the robot overlaps (`engine::LammpsMedium::new`). The robot's burial and
+//! the margins come from the replicated bed's geometry ([`Bed::replicated_geometry`], the
+//! same to the bit as the DEM's), and the grains keep the DEM's ids, so both engines start
+//! from the same grains. What LAMMPS cannot do is refused by name.
 
 use crate::error::{Error, Result};
 use crate::math::Vector;
 use crate::medium::build::{MediumPlan, SceneContext, SwimPath};
-use crate::medium::dem::{DemPlan, DemSection, PairPrecision};
+use crate::medium::dem::build::{checked_root_position, scene_tile};
+use crate::medium::dem::margins::bed_margin_warnings;
+use crate::medium::dem::{Bed, DemSection, PairPrecision};
 use crate::medium::Medium;
 use crate::step::{LinkShapes, LinkState};
 
-/// A LAMMPS scene with its bed loaded (by the DEM's plan).
+/// A LAMMPS scene with its bed read (once, unreplicated).
+#[cfg_attr(not(feature = "lammps"), allow(dead_code))]
 pub struct LammpsPlan {
-    dem: DemPlan,
+    section: DemSection,
+    /// The bed as read, and the copies LAMMPS makes of it.
+    tile: Bed,
+    copies: [usize; 2],
+    /// The replicated bed's spec, surface and packing, without its grains.
+    geometry: Bed,
+    bed_hash: String,
+    source: String,
+    gravity_z: f64,
+    dt_s: f64,
 }
 
 impl LammpsPlan {
@@ -45,46 +61,65 @@ impl LammpsPlan {
                 section.pair_precision.name()
             )));
         }
+        let (tile, bed_hash, [rx, ry]) = scene_tile(section, ctx)?;
+        let geometry = tile.replicated_geometry(rx, ry)?;
         Ok(LammpsPlan {
-            dem: DemPlan::new(section, ctx)?,
+            section: section.clone(),
+            tile,
+            copies: [rx, ry],
+            geometry,
+            bed_hash,
+            source: source.to_string(),
+            gravity_z: ctx.gravity_m_s2[2],
+            dt_s: ctx.dt_s,
         })
     }
 }
 
 impl MediumPlan for LammpsPlan {
     fn input_hash(&self) -> Option<String> {
-        self.dem.input_hash()
+        Some(self.bed_hash.clone())
     }
 
     fn root_position(&self, position_m: [f64; 3]) -> Result<[f64; 3]> {
-        self.dem.root_position(position_m)
+        let depth = self.section.burial_depth_m;
+        checked_root_position(&self.geometry, position_m, depth, &self.source)
     }
 
     fn start_warnings(&self, start: Vector, path: Option<SwimPath>) -> Vec<String> {
-        self.dem.start_warnings(start, path)
+        let Some(p) = path else {
+            return Vec::new();
+        };
+        bed_margin_warnings(&self.geometry, start, p.body_length, p.envelope, p.travel)
     }
 
     #[cfg(feature = "lammps")]
     fn build(&self, links: &[LinkState], shapes: &[LinkShapes]) -> Result<Box<dyn Medium>> {
         use super::engine::{LammpsBed, LammpsMedium};
-        // the DEM medium the scene would have: the bed minus the grains inside the robot, the
-        // contact law after the scene's overrides (built on every rank, deterministically)
-        let native = self.dem.medium(links, shapes)?;
-        let world = native.world();
-        let cfg = world.config();
+        let sec = &self.section;
+        // the contact law as the DEM would run it: the bed's, then the scene's overrides
+        let mut cfg = self.tile.spec().dem_config(1);
+        sec.contact.apply(&mut cfg.contact);
+        cfg.contact.mu_bp = sec.mu_body_particle;
+        cfg.contact
+            .validate(&format!("scene {}: medium.contact", self.source))?;
+        let c = &self.tile.spec().container;
         let bed = LammpsBed {
-            states: world.states(),
-            size: cfg.container.size,
-            periodic: cfg.container.periodic,
+            states: self.tile.states.clone(),
+            size: c.size,
+            periodic: c.periodic,
+            copies: self.copies,
         };
         let medium = LammpsMedium::new(
             &bed,
             cfg.contact,
-            self.dem.section.tangential_history,
-            cfg.gravity,
-            world.dt(),
-            self.dem.section.verlet_skin,
+            sec.tangential_history,
+            -self.gravity_z,
+            self.dt_s,
+            sec.verlet_skin,
             cfg.watchdog.max_tunnel_fraction,
+            links,
+            shapes,
         )?;
         Ok(Box::new(medium))
     }

@@ -22,7 +22,8 @@ use crate::error::{Error, Result};
 use crate::math::Vector;
 use crate::medium::dem::watchdog;
 use crate::medium::grains::{
-    ContactParams, Coupler, CouplingStats, Grain, PairParams, TangentialHistory,
+    overlapping_particles, ContactParams, Coupler, CouplingStats, Grain, PairParams,
+    TangentialHistory,
 };
 use crate::medium::Medium;
 use crate::parallel;
@@ -31,12 +32,26 @@ use std::ffi::{CStr, CString};
 use std::os::raw::{c_int, c_void};
 use std::time::Instant;
 
-/// What the grains are: the bed after the robot's overlaps were removed, and its box.
+/// What the grains are: the bed as read and its box, and the copies LAMMPS makes of it.
 pub struct LammpsBed {
     pub states: Vec<crate::medium::dem::ParticleState>,
-    /// Box size (m); x, y periodic or walled, floor at z = 0.
+    /// Box size (m) of the bed as read; x, y periodic or walled, floor at z = 0.
     pub size: [f64; 3],
     pub periodic: [bool; 2],
+    /// Copies in x and y (`replicate`; 1 along a walled side).
+    pub copies: [usize; 2],
+}
+
+impl LammpsBed {
+    /// The replicated box's x and y lengths.
+    pub fn replicated_size(&self, axis: usize) -> f64 {
+        self.size[axis] * self.copies[axis] as f64
+    }
+
+    /// The grains after replication.
+    pub fn replicated_count(&self) -> usize {
+        self.states.len() * self.copies[0] * self.copies[1]
+    }
 }
 
 /// Everything the `fix external` callback needs; boxed so that its address stays put.
@@ -119,8 +134,11 @@ fn check_integer_sizes(handle: *mut c_void) -> Result<()> {
 }
 
 impl LammpsMedium {
-    /// LAMMPS set up with `bed`, the law `params` (µ_bp for the coupling), gravity (m/s²,
-    /// along −z), step `dt` and a neighbour skin of `skin` grain diameters.
+    /// LAMMPS set up with `bed` (replicated by LAMMPS), minus the grains that overlap the robot
+    /// (`links` with their `shapes`, each rank removing its own), the law `params` (µ_bp for
+    /// the coupling) with the tangential spring if `history`, gravity (m/s², along −z), step
+    /// `dt` and a neighbour skin of `skin` grain diameters.
+    #[allow(clippy::too_many_arguments)]
     pub fn new(
         bed: &LammpsBed,
         params: ContactParams,
@@ -129,6 +147,8 @@ impl LammpsMedium {
         dt: f64,
         skin: f64,
         max_tunnel_fraction: f64,
+        links: &[LinkState],
+        shapes: &[LinkShapes],
     ) -> Result<LammpsMedium> {
         parallel::init()?;
         let (d, rho) = monodisperse(&bed.states)?;
@@ -150,7 +170,7 @@ impl LammpsMedium {
         }
         check_integer_sizes(handle)?;
         let r_max = 0.5 * d;
-        let period = [0, 1].map(|a| bed.periodic[a].then_some(bed.size[a]));
+        let period = [0, 1].map(|a| bed.periodic[a].then_some(bed.replicated_size(a)));
         let mut ctx = Box::new(CallbackCtx {
             handle,
             links: Vec::new(),
@@ -187,6 +207,7 @@ impl LammpsMedium {
             }
             r?;
         }
+        let removed = remove_overlapping(&mut ctx, links, shapes)?;
         let id = cstring(super::script::FIX_ID);
         let ptr: *mut CallbackCtx = &mut *ctx;
         // SAFETY: the context is boxed (its address is stable) and outlives the handle, which
@@ -196,9 +217,12 @@ impl LammpsMedium {
         }
         // SAFETY: a live handle.
         let natoms = unsafe { ffi::lammps_get_natoms(handle) } as usize;
-        if natoms != bed.states.len() {
+        let want = bed.replicated_count() - removed;
+        if natoms != want {
             return Err(Error::run(format!(
-                "LAMMPS read {natoms} of the bed's {} grains",
+                "LAMMPS holds {natoms} grains, not the bed's {} copies of {} minus the {removed} \
+                 inside the robot ({want})",
+                bed.copies[0] * bed.copies[1],
                 bed.states.len()
             )));
         }
@@ -278,6 +302,132 @@ fn atom_array<T>(handle: *mut c_void, name: &str) -> *mut T {
     unsafe { ffi::lammps_extract_atom(handle, c.as_ptr()).cast() }
 }
 
+/// The robot's reach: the box around every shape's world box, grown by `r_max` (a grain
+/// radius).
+fn reach(links: &[LinkState], shapes: &[LinkShapes], r_max: f64) -> (Vector, Vector) {
+    let mut lo = Vector::splat(f64::INFINITY);
+    let mut hi = Vector::splat(f64::NEG_INFINITY);
+    for (link, ls) in links.iter().zip(shapes) {
+        for (local, shape) in &ls.shapes {
+            let aabb = shape.compute_aabb(&(link.pose * *local));
+            lo = lo.min(aabb.mins);
+            hi = hi.max(aabb.maxs);
+        }
+    }
+    let grow = Vector::splat(r_max);
+    (lo - grow, hi + grow)
+}
+
+/// This rank's atoms (the first `n` of LAMMPS's arrays, positions `x`, ids `ids`) whose centre
+/// lies in the box `lo`…`hi` (in x and y with their periodic images), read into the coupling's
+/// grains, sorted by grain id (= LAMMPS id − 1).
+///
+/// # Safety
+/// `ids` and `x` must be LAMMPS's live arrays of at least `n` atoms, `h` its live handle.
+unsafe fn local_candidates(
+    h: *mut c_void,
+    n: usize,
+    ids: *const c_int,
+    x: *mut *mut f64,
+    lo: Vector,
+    hi: Vector,
+    period: [Option<f64>; 2],
+) -> Vec<Candidate> {
+    let (v, omega) = (
+        atom_array::<*mut f64>(h, "v"),
+        atom_array::<*mut f64>(h, "omega"),
+    );
+    let radius = atom_array::<f64>(h, "radius");
+    let row = |a: *mut *mut f64, i: usize| {
+        // SAFETY: i < n and each row holds 3 doubles.
+        unsafe {
+            let r = *a.add(i);
+            Vector::new(*r, *r.add(1), *r.add(2))
+        }
+    };
+    let near = |p: Vector| {
+        let inside = |c: f64, a: f64, b: f64, l: Option<f64>| match l {
+            None => c >= a && c <= b,
+            Some(l) => [c, c - l, c + l].iter().any(|&c| c >= a && c <= b),
+        };
+        inside(p.x, lo.x, hi.x, period[0])
+            && inside(p.y, lo.y, hi.y, period[1])
+            && p.z >= lo.z
+            && p.z <= hi.z
+    };
+    let mut out = Vec::new();
+    for i in 0..n {
+        let pos = row(x, i);
+        if near(pos) {
+            // SAFETY: i < n.
+            let (id, r) = unsafe { (*ids.add(i), *radius.add(i)) };
+            out.push(Candidate {
+                local: i as u32,
+                grain: Grain {
+                    id: (id - 1) as u32,
+                    pos,
+                    vel: row(v, i),
+                    omega: row(omega, i),
+                    radius: r,
+                },
+            });
+        }
+    }
+    out.sort_unstable_by_key(|c| c.grain.id);
+    out
+}
+
+/// Deletes the grains that overlap the robot, each rank finding its own with the coupling's
+/// test ([`overlapping_particles`], as the native DEM removes them from the whole bed) and all
+/// ranks deleting the union (`delete_atoms` is collective). Ids are kept (`compress no`), so a
+/// grain's id stays the DEM's. Returns how many went.
+fn remove_overlapping(
+    ctx: &mut CallbackCtx,
+    links: &[LinkState],
+    shapes: &[LinkShapes],
+) -> Result<usize> {
+    let h = ctx.handle;
+    let key = cstring("nlocal");
+    // SAFETY: a live handle, a NUL-terminated keyword.
+    let n = unsafe { ffi::lammps_extract_setting(h, key.as_ptr()) }.max(0) as usize;
+    let (ids, x) = (atom_array::<c_int>(h, "id"), atom_array::<*mut f64>(h, "x"));
+    let (lo, hi) = reach(links, shapes, ctx.r_max);
+    let view = LocalGrains {
+        // SAFETY: LAMMPS's arrays of its n local atoms, read before any run.
+        candidates: unsafe { local_candidates(h, n, ids, x, lo, hi, ctx.period) },
+        period: ctx.period,
+        dt: ctx.dt,
+        // the overlap test only reads the grains
+        fext: std::ptr::null_mut(),
+        torque: std::ptr::null_mut(),
+    };
+    let mine = overlapping_particles(&view, links, shapes);
+    // gather the ranks' lists through the sum (every id below 2^53 is exact in f64; each
+    // atom is local to one rank only)
+    let (rank, size) = (parallel::rank(), parallel::size());
+    let mut counts = vec![0.0; size];
+    counts[rank] = mine.len() as f64;
+    parallel::sum(&mut counts);
+    let offset = counts[..rank].iter().sum::<f64>() as usize;
+    let mut all = vec![0.0; counts.iter().sum::<f64>() as usize];
+    for (slot, &id) in all[offset..].iter_mut().zip(&mine) {
+        *slot = id as f64;
+    }
+    parallel::sum(&mut all);
+    if all.is_empty() {
+        return Ok(0);
+    }
+    let mut lammps_ids: Vec<u64> = all.iter().map(|&g| g as u64 + 1).collect();
+    lammps_ids.sort_unstable();
+    for chunk in lammps_ids.chunks(512) {
+        let list: Vec<String> = chunk.iter().map(u64::to_string).collect();
+        ctx.command(&format!("group sandswim_inside id {}", list.join(" ")))?;
+    }
+    ctx.command("delete_atoms group sandswim_inside compress no")?;
+    ctx.command("group sandswim_inside delete")?;
+    Ok(lammps_ids.len())
+}
+
 /// `fix external`'s callback, at `post_force` of every LAMMPS step (and at the setup of
 /// `run 0`): couples the robot to this rank's own atoms.
 extern "C" fn callback(
@@ -293,50 +443,7 @@ extern "C" fn callback(
     let ctx = unsafe { &mut *ptr.cast::<CallbackCtx>() };
     let n = nlocal.max(0) as usize;
     let h = ctx.handle;
-    let (v, omega) = (
-        atom_array::<*mut f64>(h, "v"),
-        atom_array::<*mut f64>(h, "omega"),
-    );
-    let (radius, torque) = (
-        atom_array::<f64>(h, "radius"),
-        atom_array::<*mut f64>(h, "torque"),
-    );
-    // the robot's reach: every shape's world box, grown by a grain radius
-    let mut lo = Vector::splat(f64::INFINITY);
-    let mut hi = Vector::splat(f64::NEG_INFINITY);
-    for (link, ls) in ctx.links.iter().zip(&ctx.shapes) {
-        for (local, shape) in &ls.shapes {
-            let aabb = shape.compute_aabb(&(link.pose * *local));
-            lo = lo.min(aabb.mins);
-            hi = hi.max(aabb.maxs);
-        }
-    }
-    let grow = Vector::splat(ctx.r_max);
-    let (lo, hi) = (lo - grow, hi + grow);
-    let mut view = LocalGrains {
-        candidates: Vec::new(),
-        period: ctx.period,
-        dt: ctx.dt,
-        fext,
-        torque,
-    };
-    let row = |a: *mut *mut f64, i: usize| {
-        // SAFETY: i < nlocal and each row holds 3 doubles.
-        unsafe {
-            let r = *a.add(i);
-            Vector::new(*r, *r.add(1), *r.add(2))
-        }
-    };
-    let near = |p: Vector| {
-        let inside = |c: f64, a: f64, b: f64, l: Option<f64>| match l {
-            None => c >= a && c <= b,
-            Some(l) => [c, c - l, c + l].iter().any(|&c| c >= a && c <= b),
-        };
-        inside(p.x, lo.x, hi.x, ctx.period[0])
-            && inside(p.y, lo.y, hi.y, ctx.period[1])
-            && p.z >= lo.z
-            && p.z <= hi.z
-    };
+    let torque = atom_array::<*mut f64>(h, "torque");
     for i in 0..n {
         // SAFETY: fexternal has nlocal rows of 3 doubles; LAMMPS leaves them as we set them.
         unsafe {
@@ -345,22 +452,16 @@ extern "C" fn callback(
             *f.add(1) = 0.0;
             *f.add(2) = 0.0;
         }
-        let pos = row(x, i);
-        if near(pos) {
-            // SAFETY: i < nlocal.
-            let (id, r) = unsafe { (*ids.add(i), *radius.add(i)) };
-            view.candidates.push(Candidate {
-                local: i as u32,
-                grain: Grain {
-                    id: (id - 1) as u32,
-                    pos,
-                    vel: row(v, i),
-                    omega: row(omega, i),
-                    radius: r,
-                },
-            });
-        }
     }
+    let (lo, hi) = reach(&ctx.links, &ctx.shapes, ctx.r_max);
+    let mut view = LocalGrains {
+        // SAFETY: the callback's own arrays, nlocal rows.
+        candidates: unsafe { local_candidates(h, n, ids, x, lo, hi, ctx.period) },
+        period: ctx.period,
+        dt: ctx.dt,
+        fext,
+        torque,
+    };
     view.candidates.sort_unstable_by_key(|c| c.grain.id);
     ctx.out.clear();
     ctx.out.resize(ctx.links.len(), Wrench::ZERO);

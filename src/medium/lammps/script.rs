@@ -73,6 +73,11 @@ pub fn input(
     ));
     line("comm_modify vel yes".into());
     line(format!("read_data {data}"));
+    // the copies, made by LAMMPS (each rank builds only its own part of them): before any fix
+    // that keeps per-atom state, which `replicate` refuses
+    if bed.copies != [1, 1] {
+        line(format!("replicate {} {} 1", bed.copies[0], bed.copies[1]));
+    }
     line("pair_style granular".into());
     line(format!("pair_coeff * * {}", law(kn, etan, c.mu_pp)));
     let wall = law(knw, etaw, c.mu_wall);
@@ -126,12 +131,20 @@ mod tests {
             states: Vec::new(),
             size: [0.12, 0.12, 0.2],
             periodic: [true, false],
+            copies: [3, 1],
         };
         let c = ContactParams::default();
         let (d, rho) = (0.006, 1030.0);
         let sliding = input("b.data", &bed, &c, None, d, rho, 9.81, 4e-5, 0.1);
         let h = TangentialHistory::default();
         let spring = input("b.data", &bed, &c, Some(&h), d, rho, 9.81, 4e-5, 0.1);
+        // LAMMPS makes the copies, right after reading the bed
+        let lines: Vec<&str> = sliding.lines().collect();
+        let read = lines
+            .iter()
+            .position(|l| l.starts_with("read_data"))
+            .unwrap();
+        assert_eq!(lines[read + 1], "replicate 3 1 1");
         // without it, the peers' friction ramp, unchanged
         let pair = coeff(&sliding, "pair_coeff");
         assert_eq!(after(&pair, "linear_nohistory", 1), c.x_gt);
