@@ -44,7 +44,7 @@ pub struct BenchDemArgs {
     /// them where predicted (the same results: for comparing the two in one binary).
     #[arg(long)]
     pub separate_passes: bool,
-    /// Arithmetic of the pair law: f64 (the default) or f32 (README "DEM").
+    /// Arithmetic of the pair law: f64 (the default) or f32 (docs/dem.md "DEM").
     #[arg(long, value_enum, default_value = "f64")]
     pub precision: PairPrecision,
 }

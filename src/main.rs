@@ -58,7 +58,7 @@ enum Command {
     /// The intruder experiment: a body dragged at a prescribed velocity through a DEM bed;
     /// drag.csv, summary.json and a plot of force against travel.
     Drag {
-        /// Drag spec (TOML): bed, intruder, motion (see the README's "The intruder experiment").
+        /// Drag spec (TOML): bed, intruder, motion (see docs/drag.md "The intruder experiment").
         spec: PathBuf,
         /// Override a spec value: key.path=value (repeatable).
         #[arg(long = "set", value_name = "KEY=VALUE")]
@@ -228,7 +228,7 @@ fn main() -> ExitCode {
             return ExitCode::from(code);
         }
     };
-    // under mpirun every rank runs the whole program (README "Beyond one machine")
+    // under mpirun every rank runs the whole program (docs/lammps.md "Beyond one machine")
     if sandswim::parallel::launched_by_mpi() {
         if !cfg!(feature = "lammps") {
             eprintln!(

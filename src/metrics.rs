@@ -1,7 +1,7 @@
 //! Swimming metrics: forward speed over whole wave cycles after the ramp-in, wave speed,
 //! wave efficiency η, body lengths per cycle, joint tracking.
 //!
-//! Definitions (also in the README):
+//! Definitions (also in docs/outputs.md, "Definitions"):
 //! * forward speed v = (COM(t_b) − COM(t_a))·ê / (t_b − t_a), ê the initial heading, t_a the
 //!   first cycle boundary at or after the ramp-in, t_b the last cycle boundary before the end
 //!   (cycle boundaries at t = k/f). Needs at least one whole cycle.

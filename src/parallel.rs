@@ -83,7 +83,7 @@ pub fn init() -> crate::Result<()> {
     {
         Err(crate::Error::input(
             "MPI: this sandswim was built without the \"lammps\" feature; rebuild with \
-             `cargo build --release --features lammps` (README \"Beyond one machine\")",
+             `cargo build --release --features lammps` (docs/lammps.md \"Beyond one machine\")",
         ))
     }
 }

@@ -5,7 +5,7 @@
 //! * A bed settled under one law is out of equilibrium under another; how far is measured
 //!   here on the LAMMPS peer bed (10 108 grains, poured at k = 2e5, µpp = 0.08), over 0.1 s
 //!   after the switch (`cargo test --release --test contact_overrides -- --nocapture` prints
-//!   the numbers the README quotes). For k the answer is known: with the contact network
+//!   the numbers docs/dem.md quotes). For k the answer is known: with the contact network
 //!   unchanged, each overlap under a fixed load scales as δ ∝ k^(−2/3) (Hertz), so the column
 //!   shortens by (2^(2/3) − 1)·Σδ when k halves and lengthens by (1 − 2^(−2/3))·Σδ when it
 //!   doubles: the ratio of the two surface moves is −(2^(2/3) − 1)/(1 − 2^(−2/3)) = −1.587,

@@ -3,10 +3,10 @@
 //! Reference: with no gravity and no walls touched (periodic box, particles far above the
 //! floor), the only forces are internal: particle–particle contacts, the servos inside the
 //! multibody, and the body–particle contacts, which the coupling applies as equal and opposite
-//! forces at one point. The robot's momentum projection (README "Physics choices") makes its
-//! momentum change equal the applied impulse to rounding, and the DEM's velocity Verlet gives
-//! each coupling force to the particles for exactly one dt (two half kicks), so the total linear
-//! momentum robot + particles must be constant to rounding after the first step.
+//! forces at one point. The robot's momentum projection (docs/physics-choices.md "Physics choices")
+//! makes its momentum change equal the applied impulse to rounding, and the DEM's velocity Verlet
+//! gives each coupling force to the particles for exactly one dt (two half kicks), so the total
+//! linear momentum robot + particles must be constant to rounding after the first step.
 //!
 //! Tolerance: rounding of a sum of ~700 particle momenta (each ≤ 1.2e-4 kg × 0.1 m/s) and of
 //! the robot's (~0.2 kg × 0.1 m/s) over 3000 steps: ≲ 1e-16 × 0.02 × 3000 ≈ 1e-14 kg·m/s per

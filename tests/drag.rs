@@ -1,14 +1,14 @@
-//! `sandswim drag`: the intruder experiment (README "The intruder experiment").
+//! `sandswim drag`: the intruder experiment (docs/drag.md "The intruder experiment").
 //!
 //! Physics, on the LAMMPS peer bed (10 108 grains of 6 mm plastic, periodic 0.12 m, 0.13 m
 //! deep) with an infinite 6 mm rod (a cylinder spanning the periodic width) dragged broadside
 //! at 0.1 m/s, a slow, frictional drag (inertial number ≈ 0.1 m/s · 6 mm / (6 mm · √(g·z)) ≈
 //! 0.1 at the shallower depth, quasi-static):
-//! * Lithostatic scaling (Albert et al., PRL 82, 205 (1999): slow drag independent of speed,
-//!   its force per length linear in depth; the same in sandswim's rod set 2–8 cm, README
-//!   "Validation"): the drag at 6 cm is twice that at 3 cm, asserted within 1.6–2.5. The
-//!   band: each mean is over 2 cm of travel, so ±5–8 % block error each, and at 3 cm (5 grain
-//!   diameters) the free surface heaves ahead of the rod, which is what a linear law neglects.
+//! * Lithostatic scaling (Albert et al., PRL 82, 205 (1999): slow drag independent of speed, its
+//!   force per length linear in depth; the same in sandswim's rod set 2–8 cm, docs/validation.md
+//!   "Validation"): the drag at 6 cm is twice that at 3 cm, asserted within 1.6–2.5. The band: each
+//!   mean is over 2 cm of travel, so ±5–8 % block error each, and at 3 cm (5 grain diameters) the
+//!   free surface heaves ahead of the rod, which is what a linear law neglects.
 //! * Mirror symmetry of the set-up across the xz plane: the mean side force vanishes, within
 //!   3 standard errors plus 2 % of the drag.
 //! * Lift on a circular rod is upward (Ding, Gravish & Goldman, PRL 106, 028001 (2011): "upwards

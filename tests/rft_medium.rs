@@ -274,7 +274,7 @@ fn touching_faces_are_shielded_so_two_flush_halves_drag_like_one_box() {
     }
 }
 
-/// The committed coefficients (fitted with C_S < 0, see the README) still describe a passive
+/// The committed coefficients (fitted with C_S < 0, see docs/rft.md) still describe a passive
 /// medium: over all directions of motion relative to an element, the traction never does
 /// positive work (F·v ≤ 0), i.e. σ∥ ≥ 0 and σ⊥ ≥ 0 for ψ in 0 … 90°.
 #[test]

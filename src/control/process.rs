@@ -1,5 +1,5 @@
-//! An external controller process speaking JSON lines on its stdin/stdout (protocol 1, README
-//! "External controllers").
+//! An external controller process speaking JSON lines on its stdin/stdout (protocol 1,
+//! docs/controllers.md "External controllers").
 //!
 //! The process is started when the simulation is built (a program that cannot be started is a
 //! scene error); the handshake (`hello` → `ready`) happens at the first control tick, so every

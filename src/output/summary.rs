@@ -3,7 +3,7 @@
 
 use serde::Serialize;
 
-/// The run summary. Field meanings are in the README ("Outputs").
+/// The run summary. Field meanings are in docs/outputs.md ("Outputs").
 #[derive(Clone, Debug, Default, Serialize)]
 pub struct Summary {
     pub sandswim_version: String,

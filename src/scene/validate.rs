@@ -207,8 +207,8 @@ pub fn validate(scene: &Scene, source: &str) -> Result<()> {
                     return Err(Error::input(format!(
                         "scene {source}: medium.tangential_history: the native DEM has no \
                          tangential spring (it keeps no per-contact state); run it with \
-                         medium.kind = \"lammps\" (README \"Beyond one machine\"), or remove \
-                         the key for the paper's sliding law"
+                         medium.kind = \"lammps\" (docs/lammps.md \"Beyond one machine\"), or \
+                         remove the key for the paper's sliding law"
                     )));
                 }
             }

@@ -25,7 +25,7 @@
 //! changes nothing until it wakes; the error of the approximation is that a frozen grain does
 //! not yield to a push too weak to move its active neighbours by `sleep_displacement_m`,
 //! which the wake distance keeps away from the robot. The tests and the paper-scene
-//! comparison (README "Active region") measure its effect.
+//! comparison (docs/dem.md "Active region") measure its effect.
 
 use crate::error::{Error, Result};
 use crate::math::Vector;
@@ -49,7 +49,7 @@ impl ActivityParams {
     /// Defaults for grains of mean diameter `d` (m): wake distance 10 d (a frozen grain does
     /// not yield, so the region must hold the bed that the robot's push deforms, not only the
     /// few diameters of the shear zone: in the paper scene a 5 d wake raised η by ≈ 5 %, a
-    /// 10 d one by 1.9 %, against every grain moving; README "Active region"), moving when
+    /// 10 d one by 1.9 %, against every grain moving; docs/dem.md "Active region"), moving when
     /// displaced by 2 % of d (120 µm for 6 mm grains: 50× the vibration amplitude of a
     /// settled bed), at rest after 20 ms without (a mean speed below 6 mm/s), updated every
     /// 100 steps.

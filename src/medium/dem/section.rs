@@ -31,7 +31,7 @@ pub struct DemSection {
     pub mu_body_particle: f64,
     /// Contact parameters for this run in place of the bed's (k, gn, mu_pp, mu_wall; each
     /// absent field keeps the bed's value), the packing held fixed: for sensitivity
-    /// studies without re-pouring (README "Contact parameters for one run").
+    /// studies without re-pouring (docs/dem.md "Contact parameters for one run").
     #[serde(default)]
     pub contact: ContactOverrides,
     /// A tangential spring with history on the grain contacts (Hertz–Mindlin; see
@@ -52,10 +52,10 @@ pub struct DemSection {
     #[serde(default = "default_verlet_skin")]
     pub verlet_skin: f64,
     /// Arithmetic of the grain–grain law: "f64" (default) or "f32" (relative quantities
-    /// formed in f64, the law in f32, eight pairs per AVX2 instruction; README "DEM").
+    /// formed in f64, the law in f32, eight pairs per AVX2 instruction; docs/dem.md "DEM").
     #[serde(default, deserialize_with = "pair_precision")]
     pub pair_precision: PairPrecision,
-    /// The active region: particles far from the robot and at rest are frozen (README
+    /// The active region: particles far from the robot and at rest are frozen (docs/dem.md
     /// "Active region"). Absent = off; `{}` = on with the defaults.
     #[serde(default)]
     pub active_region: Option<ActiveRegionSection>,

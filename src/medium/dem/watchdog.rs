@@ -356,7 +356,7 @@ pub fn tunnelling(
 /// the settled 1e5-grain 6 mm bed (BENCHMARKS.md), leaving room for the coupling and a
 /// loaded machine. The estimate scales it with the scene's thread count.
 pub const ASSUMED_PARTICLE_STEPS_PER_S_PER_THREAD: f64 = 5e6;
-/// The same figure for 2 threads (what the README quotes).
+/// The same figure for 2 threads (what docs/dem.md quotes).
 pub const ASSUMED_PARTICLE_STEPS_PER_S: f64 = 2.0 * ASSUMED_PARTICLE_STEPS_PER_S_PER_THREAD;
 /// A run estimated above this wall time (s) gets a warning before it starts.
 pub const COST_WARNING_S: f64 = 3600.0;
@@ -406,8 +406,8 @@ pub fn cost_warning(
             "a shorter duration (time.duration_s ≤ {:.3} s for an hour)",
             duration_s * per_hour
         ),
-        "a cheaper medium (medium.kind = \"rft\" costs no particles, see README \"RFT\" for \
-         its accuracy; medium.kind = \"floor\" for a surface gait)"
+        "a cheaper medium (medium.kind = \"rft\" costs no particles, see docs/rft.md \"RFT\" \
+         for its accuracy; medium.kind = \"floor\" for a surface gait)"
             .to_string(),
     ];
     if !active_region {

@@ -120,8 +120,8 @@ impl ContactParams {
 ///
 /// A bed settled under other values is not in equilibrium under these: a smaller k deepens
 /// every overlap (δ ∝ k^(-2/3) at a given load), a different µ_pp changes which contacts slip.
-/// The run then starts with the bed relaxing; README "Contact parameters for one run" gives
-/// the measured size of that relaxation.
+/// The run then starts with the bed relaxing; docs/dem.md "Contact parameters for one run"
+/// gives the measured size of that relaxation.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ContactOverrides {

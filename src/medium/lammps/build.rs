@@ -21,8 +21,8 @@ impl LammpsPlan {
             return Err(Error::input(format!(
                 "scene {source}: medium.kind = \"lammps\" needs the lammps feature: this \
                  sandswim was built without it; rebuild with `cargo build --release --features \
-                 lammps` after `apt install liblammps-dev libopenmpi-dev openmpi-bin` (README \
-                 \"Beyond one machine\"), or use medium.kind = \"dem\""
+                 lammps` after `apt install liblammps-dev libopenmpi-dev openmpi-bin` \
+                 (docs/lammps.md \"Beyond one machine\"), or use medium.kind = \"dem\""
             )));
         }
         if section.active_region.as_ref().is_some_and(|a| a.enabled) {

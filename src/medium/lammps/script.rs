@@ -6,7 +6,8 @@
 //!
 //! The one difference from the native law: LAMMPS's `linear_nohistory` friction ramp is
 //! capped only by x_γt·Gn·√δ·|vt|, without the native law's slip-speed scale v_reg (1e-4
-//! m/s), which lowers the ramp at the lightest contacts (README "Beyond one machine").
+//! m/s), which lowers the ramp at the lightest contacts (docs/lammps.md "Beyond one
+//! machine").
 //!
 //! With `medium.tangential_history` the friction is `tangential mindlin kt x µ` instead, on
 //! grains and walls alike: LAMMPS keeps each contact's tangential displacement ξ (carried

@@ -31,7 +31,7 @@
 //!   which that form does not describe; so it is not used here.
 //!
 //! The coefficients are fitted to DEM rod drags (`sandswim calibrate-rft`); signs are not
-//! constrained by the fit, see the README.
+//! constrained by the fit, see docs/rft.md.
 
 use crate::math::Vector;
 use serde::{Deserialize, Serialize};

@@ -22,7 +22,7 @@ fn vector_estimate(r: &CaseResult, torque: bool) -> Value {
     })
 }
 
-/// The summary object (see the README's "The intruder experiment" for the fields).
+/// The summary object (see docs/drag.md "The intruder experiment" for the fields).
 #[allow(clippy::too_many_arguments)]
 pub fn summary(
     l: &LoadedDragSpec,
