@@ -17,7 +17,8 @@ Standard library only.
 import csv, itertools, os, sys
 
 EXPERIMENT, EXPERIMENT_ERR = 0.34, 0.02  # Maladen et al., RSS 2010 / IJRR 2011
-SPREAD = 0.015  # the paper scene's run-to-run spread of η (README "The paper scene, end to end")
+# the paper scene's run-to-run spread of η (docs/dem.md "The paper scene, end to end")
+SPREAD = 0.015
 PEER = "mu_pp 0.08, mu_bp 0.27, skin 0.2"  # friction sweep: the paper's law on the peer bed
 POURED = "packing: sandswim pour at mu_pp 0.08 (baseline of packing and density)"
 # (assumption, range, low-end label, high-end label, baseline label, end names)

@@ -5,8 +5,8 @@
 # diameter of travel, the force's correlation length) compared within 3 combined standard errors
 # (compare_rod_drag.py --check). LAMMPS runs the law exactly as sandswim does, Fn >= 0 on every
 # contact (CLAMP=1: limit_damping; without it LAMMPS lets the damping pull separating pairs
-# together, which lowers the rod's lift below 4 cm: README "Validation"). ≈ 3 min on 2 cores plus the install. The full four-depth table is
-# the README's "Validation" (8 cm of travel each).
+# together, which lowers the rod's lift below 4 cm: docs/validation.md "Validation"). ≈ 3 min on 2 cores plus the install. The full four-depth table is
+# in docs/validation.md "Validation" (8 cm of travel each).
 #   configs/lammps/check_rod_drag.sh [SANDSWIM_BINARY]
 set -euo pipefail
 HERE="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"

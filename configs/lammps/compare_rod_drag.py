@@ -1,5 +1,6 @@
 #!/usr/bin/env python3
-"""The infinite-rod drag, sandswim against LAMMPS (README "Validation"), and the depth law.
+"""The infinite-rod drag, sandswim against LAMMPS (docs/validation.md "Validation"), and the
+depth law.
 
     python3 configs/lammps/compare_rod_drag.py SANDSWIM_DRAG_DIR LAMMPS_DIR [--suffix S] [--check]
 

@@ -1,8 +1,8 @@
 #!/bin/bash
-# A 1e8-grain swim on a cluster (README "Beyond one machine", the projection behind the sizes):
-# 1e8 grains at 1e5 grains per rank = 1024 ranks, 16 nodes × 64 cores. The bed: a LAMMPS
-# data file (`medium.bed`) of the size wanted, e.g. the peers' bed replicated by LAMMPS
-# itself (`replicate 100 100 1` of bed_plastic6mm.data.gz is 1.01e8 grains, 12 × 12 m).
+# A 1e8-grain swim on a cluster (docs/lammps.md "Beyond one machine", the projection behind the
+# sizes): 1e8 grains at 1e5 grains per rank = 1024 ranks, 16 nodes × 64 cores. The bed: a LAMMPS
+# data file (`medium.bed`) of the size wanted, e.g. the peers' bed replicated by LAMMPS itself
+# (`replicate 100 100 1` of bed_plastic6mm.data.gz is 1.01e8 grains, 12 × 12 m).
 # Site-specific lines (modules, partition, account) are marked SITE.
 #SBATCH --job-name=sandswim-1e8
 #SBATCH --nodes=16
