@@ -133,9 +133,8 @@ def wedge_head(m, a):
 '''
 
 
-# The eta budget's robots (configs/eta-budget.toml, docs/validation.md "Validation: an eta
-# budget"): sandfish7 with one assumed dimension moved to an end of its plausible range,
-# everything else as assumed.
+# The eta budget's robots (configs/eta-budget.toml, docs/validation.md "An η budget"): sandfish7
+# with one assumed dimension moved to an end of its plausible range, everything else as assumed.
 #   cross-section: a standard-size servo case is about 40 x 20 x 37 mm (l x w x h); the
 #     narrowest segment that holds one is the case plus a 1 mm wall each side (22 x 39 mm), a
 #     generous one the case in a U-bracket of 2 mm aluminium plus the suit (30 x 46 mm).
