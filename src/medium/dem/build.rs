@@ -135,8 +135,7 @@ impl DemPlan {
     pub fn medium(&self, links: &[LinkState], shapes: &[LinkShapes]) -> Result<DemMedium> {
         let (sec, bed) = (&self.section, &self.bed);
         let mut cfg = bed.spec().dem_config(sec.threads);
-        sec.contact.apply(&mut cfg.contact);
-        cfg.contact.mu_bp = sec.mu_body_particle;
+        cfg.contact = sec.run_contact(cfg.contact);
         cfg.skin = sec.verlet_skin;
         cfg.pair_precision = sec.pair_precision;
         cfg.gravity = -self.gravity_z;

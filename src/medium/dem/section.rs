@@ -4,7 +4,7 @@
 //! medium.
 
 use super::{ActivityParams, ContactOverrides, PairPrecision, DEFAULT_SKIN};
-use crate::medium::grains::TangentialHistory;
+use crate::medium::grains::{ContactParams, TangentialHistory};
 use serde::{Deserialize, Serialize};
 
 /// A DEM bed of spheres coupled to the robot (`medium::grains::coupling`,
@@ -59,6 +59,17 @@ pub struct DemSection {
     /// "Active region"). Absent = off; `{}` = on with the defaults.
     #[serde(default)]
     pub active_region: Option<ActiveRegionSection>,
+}
+
+impl DemSection {
+    /// The contact law a run uses, for either grain engine: the bed's `bed_law` with this
+    /// section's `contact` overrides and its µ_bp.
+    pub fn run_contact(&self, bed_law: ContactParams) -> ContactParams {
+        let mut c = bed_law;
+        self.contact.apply(&mut c);
+        c.mu_bp = self.mu_body_particle;
+        c
+    }
 }
 
 /// Thresholds of the DEM active region; each absent field takes its default

@@ -98,11 +98,9 @@ impl MediumPlan for LammpsPlan {
         use super::engine::{LammpsBed, LammpsMedium};
         let sec = &self.section;
         // the contact law as the DEM would run it: the bed's, then the scene's overrides
-        let mut cfg = self.tile.spec().dem_config(1);
-        sec.contact.apply(&mut cfg.contact);
-        cfg.contact.mu_bp = sec.mu_body_particle;
-        cfg.contact
-            .validate(&format!("scene {}: medium.contact", self.source))?;
+        let cfg = self.tile.spec().dem_config(1);
+        let law = sec.run_contact(cfg.contact);
+        law.validate(&format!("scene {}: medium.contact", self.source))?;
         let c = &self.tile.spec().container;
         let bed = LammpsBed {
             states: self.tile.states.clone(),
@@ -112,7 +110,7 @@ impl MediumPlan for LammpsPlan {
         };
         let medium = LammpsMedium::new(
             &bed,
-            cfg.contact,
+            law,
             sec.tangential_history,
             -self.gravity_z,
             self.dt_s,
