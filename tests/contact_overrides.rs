@@ -209,4 +209,18 @@ dt_s = 4e-5
     );
     let e = refused(scene("lammps", "{ stiffness = 1.0 }"), "an unknown key");
     assert!(e.contains("stiffness"), "{e}");
+    // rolling resistance likewise: LAMMPS only, µ_roll ≥ 0
+    let rolling = |kind: &str, value: &str| {
+        scene(kind, "{}").replace(
+            "tangential_history = {}",
+            &format!("rolling_resistance = {value}"),
+        )
+    };
+    let e = refused(rolling("dem", "{ mu = 0.1 }"), "rolling in the native DEM");
+    assert!(
+        e.contains("medium.rolling_resistance") && e.contains("\"lammps\""),
+        "{e}"
+    );
+    let e = refused(rolling("lammps", "{ mu = -0.1 }"), "µ_roll < 0");
+    assert!(e.contains("medium.rolling_resistance.mu = -0.1"), "{e}");
 }

@@ -199,7 +199,19 @@ pub fn validate(scene: &Scene, source: &str) -> Result<()> {
                 active_region,
                 pair_precision: _,
                 tangential_history,
+                rolling_resistance,
             } = section;
+            if let Some(r) = rolling_resistance {
+                r.validate(&format!("scene {source}: medium.rolling_resistance"))?;
+                if matches!(scene.medium, MediumSection::Dem(_)) {
+                    return Err(Error::input(format!(
+                        "scene {source}: medium.rolling_resistance: the native DEM has no \
+                         rolling resistance (it keeps no per-contact state); run it with \
+                         medium.kind = \"lammps\" (docs/lammps.md \"Beyond one machine\"), or \
+                         remove the key"
+                    )));
+                }
+            }
             contact.validate(&format!("scene {source}: medium.contact"))?;
             if let Some(t) = tangential_history {
                 t.validate(&format!("scene {source}: medium.tangential_history"))?;

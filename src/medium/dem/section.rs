@@ -4,7 +4,7 @@
 //! medium.
 
 use super::{ActivityParams, ContactOverrides, PairPrecision, DEFAULT_SKIN};
-use crate::medium::grains::{ContactParams, TangentialHistory};
+use crate::medium::grains::{ContactParams, RollingResistance, TangentialHistory};
 use serde::{Deserialize, Serialize};
 
 /// A DEM bed of spheres coupled to the robot (`medium::grains::coupling`,
@@ -39,6 +39,10 @@ pub struct DemSection {
     /// Only `kind = "lammps"` has it (the native DEM keeps no per-contact state).
     #[serde(default)]
     pub tangential_history: Option<TangentialHistory>,
+    /// Rolling resistance on the grain contacts ([`RollingResistance`], e.g. `{ mu = 0.1 }`).
+    /// Absent = none (the paper's law). Only `kind = "lammps"` has it.
+    #[serde(default)]
+    pub rolling_resistance: Option<RollingResistance>,
     /// DEM worker threads.
     #[serde(default = "one_thread")]
     pub threads: usize,

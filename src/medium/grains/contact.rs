@@ -269,6 +269,45 @@ impl TangentialHistory {
     }
 }
 
+/// Rolling resistance on the grain–grain and grain–wall contacts (`medium.rolling_resistance`;
+/// absent = none, as in the paper's law): a spring–dashpot–slider on the contact's rolling
+/// displacement whose torque is capped at `mu`·Fn·R_eff (LAMMPS `rolling sds`; the native DEM
+/// has no per-contact state and refuses it). Spheres without it roll freely, so sticking
+/// contacts still let a packing flow by rolling. The spring and dashpot are those of a typical
+/// bed contact of the paper's law (δ ≈ 10 µm, ten grain weights in the 6 mm bed): stiffness
+/// 1.5·k·√δ ≈ 950 N/m, damping Gn·√δ ≈ 0.016 N·s/m; only `mu` is a choice of the scene.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RollingResistance {
+    /// Rolling friction coefficient (torque cap over Fn·R_eff), ≥ 0; DEM practice 0.01–0.1.
+    pub mu: f64,
+}
+
+impl RollingResistance {
+    /// The typical contact overlap the spring and dashpot are taken at (m).
+    pub const DELTA_REF: f64 = 1e-5;
+
+    /// Rolling spring (N/m) of the law `c` at [`Self::DELTA_REF`].
+    pub fn stiffness(&self, c: &ContactParams) -> f64 {
+        1.5 * c.k * Self::DELTA_REF.sqrt()
+    }
+
+    /// Rolling dashpot (N·s/m) of the law `c` at [`Self::DELTA_REF`].
+    pub fn damping(&self, c: &ContactParams) -> f64 {
+        c.gn * Self::DELTA_REF.sqrt()
+    }
+
+    pub fn validate(&self, what: &str) -> crate::Result<()> {
+        if !(self.mu.is_finite() && self.mu >= 0.0) {
+            return Err(crate::Error::input(format!(
+                "{what}.mu = {}: must be a finite number ≥ 0",
+                self.mu
+            )));
+        }
+        Ok(())
+    }
+}
+
 /// The law for one pair type.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PairParams {

@@ -11,6 +11,8 @@ pub mod coupling;
 pub mod view;
 
 pub use body_contact::{body_sphere_contact, contact_force, thinnest_dimension, BodyContact};
-pub use contact::{ContactOverrides, ContactParams, PairParams, TangentialHistory};
+pub use contact::{
+    ContactOverrides, ContactParams, PairParams, RollingResistance, TangentialHistory,
+};
 pub use coupling::{overlapping_particles, Coupler, CouplingStats, TunnelCandidate};
 pub use view::{Grain, GrainView, PendingForce};

@@ -112,6 +112,7 @@ impl MediumPlan for LammpsPlan {
             &bed,
             law,
             sec.tangential_history,
+            sec.rolling_resistance,
             -self.gravity_z,
             self.dt_s,
             sec.verlet_skin,

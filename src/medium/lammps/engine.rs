@@ -23,7 +23,7 @@ use crate::math::Vector;
 use crate::medium::dem::watchdog;
 use crate::medium::grains::{
     overlapping_particles, ContactParams, Coupler, CouplingStats, Grain, PairParams,
-    TangentialHistory,
+    RollingResistance, TangentialHistory,
 };
 use crate::medium::Medium;
 use crate::parallel;
@@ -77,6 +77,8 @@ pub struct LammpsMedium {
     params: ContactParams,
     /// The tangential spring, when the scene asks for it (recorded in the summary).
     history: Option<TangentialHistory>,
+    /// Rolling resistance, when the scene asks for it (recorded in the summary).
+    rolling: Option<RollingResistance>,
     first: bool,
     natoms: usize,
     max_tunnel_fraction: f64,
@@ -143,6 +145,7 @@ impl LammpsMedium {
         bed: &LammpsBed,
         params: ContactParams,
         history: Option<TangentialHistory>,
+        rolling: Option<RollingResistance>,
         gravity: f64,
         dt: f64,
         skin: f64,
@@ -194,6 +197,7 @@ impl LammpsMedium {
             bed,
             &params,
             history.as_ref(),
+            rolling.as_ref(),
             d,
             rho,
             gravity,
@@ -230,6 +234,7 @@ impl LammpsMedium {
             ctx,
             params,
             history,
+            rolling,
             first: true,
             natoms,
             max_tunnel_fraction,
@@ -600,6 +605,9 @@ impl Medium for LammpsMedium {
                 ("poisson_ratio", h.poisson_ratio),
                 ("tangential_damping", h.damping),
             ]);
+        }
+        if let Some(r) = &self.rolling {
+            p.push(("rolling_mu", r.mu));
         }
         p
     }

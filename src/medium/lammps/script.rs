@@ -16,7 +16,7 @@
 //! ([`TangentialHistory::stiffness_over_kn`] times kn).
 
 use super::engine::LammpsBed;
-use crate::medium::grains::{ContactParams, TangentialHistory};
+use crate::medium::grains::{ContactParams, RollingResistance, TangentialHistory};
 use std::f64::consts::PI;
 
 /// The id of the `fix external` that carries the robot's forces.
@@ -29,6 +29,7 @@ pub fn input(
     bed: &LammpsBed,
     c: &ContactParams,
     history: Option<&TangentialHistory>,
+    rolling: Option<&RollingResistance>,
     d: f64,
     rho: f64,
     gravity: f64,
@@ -53,8 +54,17 @@ pub fn input(
                 h.damping
             ),
         };
+        let rolling = match rolling {
+            None => String::new(),
+            Some(r) => format!(
+                " rolling sds {:.17e} {:.17e} {:.17e}",
+                r.stiffness(c),
+                r.damping(c),
+                r.mu
+            ),
+        };
         format!(
-            "hertz {kn:.17e} {eta:.17e} tangential {tangential} damping viscoelastic \
+            "hertz {kn:.17e} {eta:.17e} tangential {tangential}{rolling} damping viscoelastic \
              limit_damping"
         )
     };
@@ -136,9 +146,9 @@ mod tests {
         };
         let c = ContactParams::default();
         let (d, rho) = (0.006, 1030.0);
-        let sliding = input("b.data", &bed, &c, None, d, rho, 9.81, 4e-5, 0.1);
+        let sliding = input("b.data", &bed, &c, None, None, d, rho, 9.81, 4e-5, 0.1);
         let h = TangentialHistory::default();
-        let spring = input("b.data", &bed, &c, Some(&h), d, rho, 9.81, 4e-5, 0.1);
+        let spring = input("b.data", &bed, &c, Some(&h), None, d, rho, 9.81, 4e-5, 0.1);
         // LAMMPS makes the copies, right after reading the bed
         let lines: Vec<&str> = sliding.lines().collect();
         let read = lines
@@ -165,6 +175,28 @@ mod tests {
             assert_eq!(after(&w, "mindlin", 2), h.damping);
             assert_eq!(after(&w, "mindlin", 3), mu);
             assert!(!w.iter().any(|x| x == "linear_nohistory"), "{prefix}");
+        }
+        // rolling resistance: the sds spring and dashpot of a bed contact at δ = 10 µm
+        // (1.5·k·√δ, Gn·√δ) and the scene's µ_roll, on grains and walls
+        let r = RollingResistance { mu: 0.1 };
+        let rolling = input("b.data", &bed, &c, None, Some(&r), d, rho, 9.81, 4e-5, 0.1);
+        for prefix in ["pair_coeff", "fix floor", "fix wally"] {
+            let w = coeff(&rolling, prefix);
+            let kr = after(&w, "sds", 1);
+            assert!(
+                (kr - 1.5 * 2e5 * 1e-5f64.sqrt()).abs() < 1e-9,
+                "{prefix}: {kr}"
+            );
+            assert!((after(&w, "sds", 2) - 5.0 * 1e-5f64.sqrt()).abs() < 1e-15);
+            assert_eq!(after(&w, "sds", 3), 0.1);
+            assert_eq!(
+                after(&w, "linear_nohistory", 2),
+                if prefix == "pair_coeff" {
+                    c.mu_pp
+                } else {
+                    c.mu_wall
+                }
+            );
         }
     }
 }
