@@ -119,25 +119,7 @@ fn a_new_k_moves_the_surface_as_hertz_scaling_says_and_friction_changes_are_repo
 
 #[test]
 fn medium_contact_is_checked_by_name_and_reaches_the_summary_parameters() {
-    let scene = |contact: &str| {
-        format!(
-            r#"
-[robot]
-urdf = "builtin:sandfish7"
-[controller]
-kind = "wave"
-frequency_hz = 1.0
-joint_amplitude_rad = 0.5
-[medium]
-kind = "dem"
-bed = "tests/fixtures/bed_plastic6mm.data.gz"
-contact = {contact}
-[time]
-duration_s = 0.001
-dt_s = 4e-5
-"#
-        )
-    };
+    let scene = |contact: &str| swim_scene("dem", &format!("contact = {contact}"));
     for (bad, field) in [
         ("{ k = 0.0 }", "medium.contact.k"),
         ("{ gn = -1.0 }", "medium.contact.gn"),
@@ -171,25 +153,8 @@ dt_s = 4e-5
 
 #[test]
 fn the_tangential_spring_is_refused_by_the_native_dem_and_range_checked() {
-    let scene = |kind: &str, history: &str| {
-        format!(
-            r#"
-[robot]
-urdf = "builtin:sandfish7"
-[controller]
-kind = "wave"
-frequency_hz = 1.0
-joint_amplitude_rad = 0.5
-[medium]
-kind = "{kind}"
-bed = "tests/fixtures/bed_plastic6mm.data.gz"
-tangential_history = {history}
-[time]
-duration_s = 0.001
-dt_s = 4e-5
-"#
-        )
-    };
+    let scene =
+        |kind: &str, history: &str| swim_scene(kind, &format!("tangential_history = {history}"));
     let load = |s: String| LoadedScene::from_str(&s, "t", Some(".".into()), &[]);
     // the native DEM keeps no per-contact state: refused by name, pointing to the engine
     // that has the spring
@@ -210,12 +175,8 @@ dt_s = 4e-5
     let e = refused(scene("lammps", "{ stiffness = 1.0 }"), "an unknown key");
     assert!(e.contains("stiffness"), "{e}");
     // rolling resistance likewise: LAMMPS only, µ_roll ≥ 0
-    let rolling = |kind: &str, value: &str| {
-        scene(kind, "{}").replace(
-            "tangential_history = {}",
-            &format!("rolling_resistance = {value}"),
-        )
-    };
+    let rolling =
+        |kind: &str, value: &str| swim_scene(kind, &format!("rolling_resistance = {value}"));
     let e = refused(rolling("dem", "{ mu = 0.1 }"), "rolling in the native DEM");
     assert!(
         e.contains("medium.rolling_resistance") && e.contains("\"lammps\""),
@@ -223,4 +184,25 @@ dt_s = 4e-5
     );
     let e = refused(rolling("lammps", "{ mu = -0.1 }"), "µ_roll < 0");
     assert!(e.contains("medium.rolling_resistance.mu = -0.1"), "{e}");
+}
+
+/// A short wave swim in the peer bed with `medium.kind = kind` and one more medium line.
+fn swim_scene(kind: &str, medium_line: &str) -> String {
+    format!(
+        r#"
+[robot]
+urdf = "builtin:sandfish7"
+[controller]
+kind = "wave"
+frequency_hz = 1.0
+joint_amplitude_rad = 0.5
+[medium]
+kind = "{kind}"
+bed = "tests/fixtures/bed_plastic6mm.data.gz"
+{medium_line}
+[time]
+duration_s = 0.001
+dt_s = 4e-5
+"#
+    )
 }

@@ -201,27 +201,26 @@ pub fn validate(scene: &Scene, source: &str) -> Result<()> {
                 tangential_history,
                 rolling_resistance,
             } = section;
-            if let Some(r) = rolling_resistance {
-                r.validate(&format!("scene {source}: medium.rolling_resistance"))?;
-                if matches!(scene.medium, MediumSection::Dem(_)) {
-                    return Err(Error::input(format!(
-                        "scene {source}: medium.rolling_resistance: the native DEM has no \
-                         rolling resistance (it keeps no per-contact state); run it with \
-                         medium.kind = \"lammps\" (docs/lammps.md \"Beyond one machine\"), or \
-                         remove the key"
-                    )));
-                }
-            }
             contact.validate(&format!("scene {source}: medium.contact"))?;
+            // keys of per-contact state, which only LAMMPS keeps
+            let native = matches!(scene.medium, MediumSection::Dem(_));
+            let lammps_only = |key: &str, what: &str| {
+                Error::input(format!(
+                    "scene {source}: medium.{key}: the native DEM has no {what} (it keeps no \
+                     per-contact state); run it with medium.kind = \"lammps\" (docs/lammps.md \
+                     \"Beyond one machine\"), or remove the key for the paper's law"
+                ))
+            };
             if let Some(t) = tangential_history {
                 t.validate(&format!("scene {source}: medium.tangential_history"))?;
-                if matches!(scene.medium, MediumSection::Dem(_)) {
-                    return Err(Error::input(format!(
-                        "scene {source}: medium.tangential_history: the native DEM has no \
-                         tangential spring (it keeps no per-contact state); run it with \
-                         medium.kind = \"lammps\" (docs/lammps.md \"Beyond one machine\"), or \
-                         remove the key for the paper's sliding law"
-                    )));
+                if native {
+                    return Err(lammps_only("tangential_history", "tangential spring"));
+                }
+            }
+            if let Some(r) = rolling_resistance {
+                r.validate(&format!("scene {source}: medium.rolling_resistance"))?;
+                if native {
+                    return Err(lammps_only("rolling_resistance", "rolling resistance"));
                 }
             }
             if let Some(ar) = active_region {
