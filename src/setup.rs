@@ -65,6 +65,8 @@ pub fn scene_context<'a>(
             None => Ok(None),
         }),
         link_body_axes: model.map(RobotModel::link_body_axes).unwrap_or_default(),
+        robot_name: model.map(|m| m.name.clone()).unwrap_or_default(),
+        drive: s.controller.drive(),
     }
 }
 

@@ -30,6 +30,24 @@ pub struct SceneContext<'a> {
     /// (`RobotModel::link_body_axes`): along the chain, for laws that treat a link as a rod;
     /// empty without a robot.
     pub link_body_axes: Vec<crate::math::Vector>,
+    /// The robot's `<robot name>` (empty without a robot).
+    pub robot_name: String,
+    /// What drives the joints, for media whose validity is bounded by gait (an RFT law).
+    pub drive: Drive,
+}
+
+/// The controller of a scene, in the terms a medium's validity range uses.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Drive {
+    /// The traveling wave: its frequency, waves on the body ξ and A/λ (`None` when the scene
+    /// gives the joint amplitude instead).
+    Wave {
+        frequency_hz: f64,
+        periods_on_body: f64,
+        amplitude_over_wavelength: Option<f64>,
+    },
+    /// Any other controller, by its `kind`.
+    Other { kind: &'static str },
 }
 
 impl SceneContext<'_> {
@@ -78,8 +96,6 @@ pub trait MediumPlan {
         Ok(position_m)
     }
 
-    /// What the user should know before trusting the result, for a robot whose root starts
-    /// at `start` and moves along `path` (a bed too small for it, …).
     /// Height of the medium's free surface (m), where it has one (a bed's measured surface,
     /// RFT's surface): the depth a swim's drag data are referred to (`calibrate-rft
     /// --from-swim`), recorded in the summary.
@@ -87,6 +103,9 @@ pub trait MediumPlan {
         None
     }
 
+    /// What the user should know before trusting the result, for a robot whose root starts
+    /// at `start` and moves along `path` (a bed too small for it, a law used outside the
+    /// range it was validated on, …).
     fn start_warnings(&self, _start: Vector, _path: Option<SwimPath>) -> Vec<String> {
         Vec::new()
     }

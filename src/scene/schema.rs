@@ -203,6 +203,24 @@ impl ControllerSection {
             ControllerSection::Trajectory { .. } => "trajectory",
         }
     }
+
+    /// The controller as a medium's validity range sees it.
+    pub fn drive(&self) -> crate::medium::build::Drive {
+        use crate::medium::build::Drive;
+        match self {
+            ControllerSection::Wave {
+                frequency_hz,
+                periods_on_body,
+                amplitude_over_wavelength,
+                ..
+            } => Drive::Wave {
+                frequency_hz: *frequency_hz,
+                periods_on_body: *periods_on_body,
+                amplitude_over_wavelength: *amplitude_over_wavelength,
+            },
+            other => Drive::Other { kind: other.kind() },
+        }
+    }
 }
 
 fn default_timeout() -> f64 {
@@ -253,7 +271,7 @@ impl MediumSection {
             MediumSection::Floor(s) => Box::new(s.clone()),
             MediumSection::Dem(s) => Box::new(DemPlan::new(s, ctx)?),
             MediumSection::Lammps(s) => Box::new(LammpsPlan::new(s, ctx)?),
-            MediumSection::Rft(s) => Box::new(RftPlan::new(s, ctx)),
+            MediumSection::Rft(s) => Box::new(RftPlan::new(s, ctx)?),
         })
     }
 }

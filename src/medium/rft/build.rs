@@ -1,33 +1,45 @@
 //! An RFT scene's `medium` section → [`RftMedium`]: the robot's root below the free surface,
-//! the coefficient file read (relative to the scene), and for the rod form every link checked
-//! for a rod before the run starts.
+//! the coefficient file read (relative to the scene), the run checked against the range the
+//! law was validated on (a warning outside it), and for the rod form every link checked for a
+//! rod before the run starts.
 
 use super::section::RftSection;
+use super::validity::{unvalidated_warning, RunPoint};
 use super::{link_rods, CoefficientFile, RftMedium};
 use crate::error::Result;
-use crate::medium::build::{prefix_input, MediumPlan, SceneContext};
+use crate::math::Vector;
+use crate::medium::build::{prefix_input, Drive, MediumPlan, SceneContext, SwimPath};
 use crate::medium::Medium;
 use crate::step::{LinkShapes, LinkState};
 use std::path::PathBuf;
 
-/// An RFT scene: its section and where its coefficient file is.
+/// An RFT scene: its section, its coefficient file (read), and what the validity check needs.
 pub struct RftPlan {
     pub section: RftSection,
-    coefficients: PathBuf,
+    file: CoefficientFile,
+    /// The coefficient file as the scene names it, for warnings.
+    file_name: String,
     source: String,
     /// The robot's body axis through each link (the rod form's rods; empty: longest sides).
-    rod_axes: Vec<crate::math::Vector>,
+    rod_axes: Vec<Vector>,
+    robot_name: String,
+    drive: Drive,
 }
 
 impl RftPlan {
-    /// Nothing is read yet: the coefficient file is loaded when the medium is built.
-    pub fn new(section: &RftSection, ctx: &SceneContext) -> RftPlan {
-        RftPlan {
+    /// Reads the coefficient file (relative to the scene); a bad one is refused here.
+    pub fn new(section: &RftSection, ctx: &SceneContext) -> Result<RftPlan> {
+        let path: PathBuf = ctx.resolve(&section.coefficients);
+        let file = CoefficientFile::load(&path).map_err(|e| ctx.prefix_input(e))?;
+        Ok(RftPlan {
             section: section.clone(),
-            coefficients: ctx.resolve(&section.coefficients),
+            file,
+            file_name: section.coefficients.clone(),
             source: ctx.source.to_string(),
             rod_axes: ctx.link_body_axes.clone(),
-        }
+            robot_name: ctx.robot_name.clone(),
+            drive: ctx.drive.clone(),
+        })
     }
 }
 
@@ -44,10 +56,24 @@ impl MediumPlan for RftPlan {
         Some(self.section.surface_height_m)
     }
 
+    /// Outside the law's validated range (or without one): say so, naming the range.
+    fn start_warnings(&self, _start: Vector, _path: Option<SwimPath>) -> Vec<String> {
+        match &self.file.validity {
+            None => vec![unvalidated_warning(&self.file_name)],
+            Some(v) => v.warnings(
+                &self.file_name,
+                &RunPoint {
+                    drive: &self.drive,
+                    robot: &self.robot_name,
+                    burial_depth_m: self.section.burial_depth_m,
+                },
+            ),
+        }
+    }
+
     fn build(&self, _links: &[LinkState], shapes: &[LinkShapes]) -> Result<Box<dyn Medium>> {
         let s = &self.section;
-        let file =
-            CoefficientFile::load(&self.coefficients).map_err(|e| prefix_input(&self.source, e))?;
+        let file = &self.file;
         if file.law.rod().is_some() {
             // every link must have a rod; refused now, naming the link
             link_rods(shapes, &self.rod_axes).map_err(|e| prefix_input(&self.source, e))?;

@@ -12,6 +12,8 @@
 //! c_s_n_m3 = 1.0e3
 //! c_f_n_m3 = 5.0e2
 //! gamma0 = 0.3
+//! [validity]                          # where η was checked against the DEM (optional,
+//!                                     # validity.rs: runs outside it are warned)
 //! [calibration]                       # provenance, free-form (optional)
 //! [[data]]                            # the DEM points of the fit, free-form (optional)
 //! ```
@@ -21,6 +23,7 @@
 
 use super::law::{Law, RftLaw};
 use super::rod::RodLaw;
+use super::validity::Validity;
 use crate::error::{Error, Result};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -59,6 +62,7 @@ pub enum LawUncertainty {
 pub struct CoefficientFile {
     pub law: Law,
     pub uncertainty: Option<LawUncertainty>,
+    pub validity: Option<Validity>,
     pub calibration: Option<toml::Table>,
     pub data: Vec<toml::Table>,
 }
@@ -70,6 +74,8 @@ struct RawFile {
     law: toml::Table,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     uncertainty: Option<toml::Table>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    validity: Option<Validity>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     calibration: Option<toml::Table>,
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
@@ -134,6 +140,7 @@ impl CoefficientFile {
         let f = CoefficientFile {
             law,
             uncertainty,
+            validity: raw.validity,
             calibration: raw.calibration,
             data: raw.data,
         };
@@ -146,8 +153,12 @@ impl CoefficientFile {
         Self::from_toml(&text, &path.display().to_string())
     }
 
-    /// Area: finite coefficients, γ₀ ≥ 0, v₀ > 0. Rod: `RodLaw::invalid_field`.
+    /// Area: finite coefficients, γ₀ ≥ 0, v₀ > 0. Rod: `RodLaw::invalid_field`. Validity:
+    /// `Validity::check`.
     pub fn validate(&self, what: &str) -> Result<()> {
+        if let Some(v) = &self.validity {
+            v.check(what)?;
+        }
         let fail = |field: &str, v: f64, valid: &str| {
             Err(Error::input(format!(
                 "RFT coefficients {what}: law.{field} = {v}: {valid}"
@@ -195,6 +206,7 @@ impl CoefficientFile {
                 Some(LawUncertainty::Area(u)) => Some(table(u)?),
                 Some(LawUncertainty::Rod(u)) => Some(table(u)?),
             },
+            validity: self.validity.clone(),
             calibration: self.calibration.clone(),
             data: self.data.clone(),
         };

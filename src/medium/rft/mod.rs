@@ -13,6 +13,7 @@ pub mod law;
 pub mod medium;
 pub mod rod;
 pub mod section;
+pub mod validity;
 
 pub use build::RftPlan;
 pub use coefficients::{CoefficientFile, LawUncertainty, RodUncertainty, Uncertainty};
@@ -21,3 +22,4 @@ pub use law::{Law, RftLaw, DEFAULT_REGULARISATION_SPEED};
 pub use medium::{RftMedium, DEFAULT_ELEMENT_SIZE, DEFAULT_SHIELD_GAP};
 pub use rod::{link_rod, link_rod_along, link_rods, LinkRod, RodLaw, DEFAULT_ROD_SLICES};
 pub use section::RftSection;
+pub use validity::Validity;

@@ -533,6 +533,8 @@ fn coefficient_file(
     CoefficientFile {
         law: f.law,
         uncertainty: Some(f.sigma),
+        // a new law has been checked on no swim yet (validity.rs)
+        validity: None,
         calibration: Some(cal),
         data,
     }
@@ -640,6 +642,8 @@ pub fn refit(source: &Path, out: &Path, form: Form) -> Result<Calibration> {
     let file = CoefficientFile {
         law: f.law,
         uncertainty: Some(f.sigma),
+        // a new law has been checked on no swim yet (validity.rs)
+        validity: None,
         calibration: Some(cal),
         data,
     };

@@ -594,6 +594,8 @@ pub fn calibrate_from_swims(
     let file = crate::medium::rft::CoefficientFile {
         law: Law::Rod(fit.law),
         uncertainty: None,
+        // where it holds is the held-out runs' to say, added by hand (docs/rft.md)
+        validity: None,
         calibration: Some(cal),
         data: Vec::new(),
     };
