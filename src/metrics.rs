@@ -45,6 +45,9 @@ pub struct MetricsReport {
     pub forward_speed_m_s: Option<f64>,
     pub lateral_speed_m_s: Option<f64>,
     pub vertical_speed_m_s: Option<f64>,
+    /// The COM's mean height over the measured cycles (m): the trapezoid rule over its
+    /// heights at the cycle boundaries, exact for a steady sinking or rising.
+    pub mean_com_height_m: Option<f64>,
     pub wave_speed_m_s: Option<f64>,
     pub eta: Option<f64>,
     pub body_lengths_per_cycle: Option<f64>,
@@ -193,6 +196,12 @@ impl Metrics {
                 r.forward_speed_m_s = Some(v);
                 r.lateral_speed_m_s = Some(dc.dot(lateral) / dt);
                 r.vertical_speed_m_s = Some(dc.z / dt);
+                let area: f64 = self
+                    .boundaries
+                    .windows(2)
+                    .map(|w| 0.5 * (w[0].1.z + w[1].1.z) * (w[1].0 - w[0].0))
+                    .sum();
+                r.mean_com_height_m = Some(area / dt);
                 r.eta = Some(v / vw);
                 r.body_lengths_per_cycle = Some(v / (g.frequency_hz * body_length_m));
                 r.cycles_measured = self.boundaries.len() - 1;
@@ -225,5 +234,24 @@ mod tests {
         assert!((r.forward_speed_m_s.unwrap() - 0.1).abs() < 1e-9);
         assert!((r.eta.unwrap() - 0.1 / 0.6).abs() < 1e-9);
         assert!((r.body_lengths_per_cycle.unwrap() - 0.1 / (2.0 * 0.35)).abs() < 1e-9);
+    }
+
+    /// A COM sinking steadily from z = 0 at 1 cm/s: over the cycles from 0.5 to 2 s its
+    /// mean height is that at their middle, −12.5 mm (the trapezoid rule is exact on a line).
+    #[test]
+    fn mean_height_over_whole_cycles() {
+        let g = GaitInfo {
+            frequency_hz: 2.0,
+            wavelength_m: 0.3,
+            ramp_s: 0.3,
+        };
+        let mut m = Metrics::new(Some(g), 0.0);
+        for i in 0..=2000 {
+            let t = i as f64 * 1e-3;
+            m.record_com(t, Vector::new(0.0, 0.0, -0.01 * t));
+        }
+        let r = m.report(0.35);
+        assert!((r.mean_com_height_m.unwrap() + 0.0125).abs() < 1e-12);
+        assert!((r.vertical_speed_m_s.unwrap() + 0.01).abs() < 1e-12);
     }
 }

@@ -39,6 +39,10 @@ pub struct Summary {
     pub forward_speed_m_s: Option<f64>,
     pub lateral_speed_m_s: Option<f64>,
     pub vertical_speed_m_s: Option<f64>,
+    /// Depth of the COM below the free surface, averaged over the measured cycles (m; null
+    /// without a free surface or whole cycles): where a sinking robot actually swam, the
+    /// depth to run a reduced model at for a like-for-like comparison (docs/rft.md).
+    pub mean_com_depth_m: Option<f64>,
     pub body_lengths_per_cycle: Option<f64>,
     pub eta: Option<f64>,
     pub cycles_measured: usize,

@@ -83,6 +83,10 @@ impl Report {
         summary.forward_speed_m_s = r.forward_speed_m_s;
         summary.lateral_speed_m_s = r.lateral_speed_m_s;
         summary.vertical_speed_m_s = r.vertical_speed_m_s;
+        summary.mean_com_depth_m = summary
+            .free_surface_height_m
+            .zip(r.mean_com_height_m)
+            .map(|(surface, z)| surface - z);
         summary.body_lengths_per_cycle = r.body_lengths_per_cycle;
         summary.eta = r.eta;
         summary.cycles_measured = r.cycles_measured;

@@ -299,7 +299,7 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
-/// Solves the normal equations G·c = b (k ≤ 4) by Gaussian elimination with partial
+/// Solves the small dense system G·c = b (normal or KKT equations, k ≤ 7) by Gaussian elimination with partial
 /// pivoting; `None` when G is singular to working precision.
 fn solve(mut g: Vec<Vec<f64>>, mut b: Vec<f64>) -> Option<Vec<f64>> {
     let k = b.len();
@@ -344,9 +344,23 @@ fn forward_sum(col: &[f64]) -> f64 {
     col.iter().step_by(3).sum()
 }
 
+/// Where each swim's numbers lie in a column or the data (rows × links × 3, swim by swim).
+fn swim_spans(data: &[SwimData]) -> Vec<std::ops::Range<usize>> {
+    let mut start = 0;
+    data.iter()
+        .map(|d| {
+            let n = d.samples.len() * d.shapes.len() * 3;
+            start += n;
+            start - n..start
+        })
+        .collect()
+}
+
 /// Fits the rod law to the swims (see the module doc). With `opts.balance`, the least squares
-/// is solved under one equality: the law's total force along x over the swims equals the
-/// DEM's. Why: a swimmer's speed is set by the balance of thrust and drag along its heading,
+/// is solved under one equality per swim: the law's total force along x over each swim
+/// equals the DEM's (one equality over all swims together let a fit trade a net thrust on one
+/// swim against a net drag on another, and the RFT robot then swam 7–43 % off the DEM on its
+/// own training gaits; docs/rft.md). Why: a swimmer's speed is set by the balance of thrust and drag along its heading,
 /// a small difference of large forces; an unconstrained fit to the instantaneous forces can
 /// leave a net mean thrust on the very kinematics it was fitted to (the DEM's net force over
 /// whole cycles is ≈ 0, the robot's momentum changing little), and the RFT robot then swims
@@ -384,7 +398,8 @@ pub fn fit_swims(data: &[SwimData], opts: &SwimFitOptions) -> Result<SwimFit> {
         .map(|p| predict(data, unit_law(opts, 0.0, 1.0, *p, 3), opts))
         .collect::<Result<Vec<_>>>()?;
     let yy = dot(&y, &y);
-    let y_forward = forward_sum(&y);
+    let spans = swim_spans(data);
+    let y_forward: Vec<f64> = spans.iter().map(|r| forward_sum(&y[r.clone()])).collect();
     let mut best: Option<(f64, usize, usize, usize, Vec<f64>)> = None;
     for (gi, row) in s_perp.iter().enumerate() {
         for (pi, sp) in row.iter().enumerate() {
@@ -398,17 +413,41 @@ pub fn fit_swims(data: &[SwimData], opts: &SwimFitOptions) -> Result<SwimFit> {
                     .collect();
                 let b: Vec<f64> = used.iter().map(|i| dot(cols[*i], &y)).collect();
                 let solved = if opts.balance {
-                    // KKT system [[G, a], [aᵀ, 0]]·[c, λ] = [b, Σ Fx of the DEM]
-                    let a: Vec<f64> = used.iter().map(|i| forward_sum(cols[*i])).collect();
+                    if spans.len() >= used.len() {
+                        // as many equalities as coefficients: nothing left to fit
+                        continue;
+                    }
+                    // KKT system [[G, Aᵀ], [A, 0]]·[c, λ] = [b, Σ Fx of the DEM per swim],
+                    // A[s][i] = Σ Fx of column i over swim s
+                    let a: Vec<Vec<f64>> = spans
+                        .iter()
+                        .map(|r| {
+                            used.iter()
+                                .map(|i| forward_sum(&cols[*i][r.clone()]))
+                                .collect()
+                        })
+                        .collect();
                     let mut gk: Vec<Vec<f64>> = g
                         .iter()
-                        .zip(&a)
-                        .map(|(row, ai)| row.iter().copied().chain([*ai]).collect())
+                        .enumerate()
+                        .map(|(k, row)| {
+                            row.iter()
+                                .copied()
+                                .chain(a.iter().map(|ar| ar[k]))
+                                .collect()
+                        })
                         .collect();
-                    gk.push(a.iter().copied().chain([0.0]).collect());
-                    let bk: Vec<f64> = b.iter().copied().chain([y_forward]).collect();
+                    for ar in &a {
+                        gk.push(
+                            ar.iter()
+                                .copied()
+                                .chain(std::iter::repeat_n(0.0, a.len()))
+                                .collect(),
+                        );
+                    }
+                    let bk: Vec<f64> = b.iter().copied().chain(y_forward.iter().copied()).collect();
                     solve(gk, bk).map(|mut c| {
-                        c.pop();
+                        c.truncate(used.len());
                         c
                     })
                 } else {
@@ -433,10 +472,12 @@ pub fn fit_swims(data: &[SwimData], opts: &SwimFitOptions) -> Result<SwimFit> {
         }
     }
     let (_, gi, pi, ai, c) = best.ok_or_else(|| {
-        Error::input(
-            "calibrate-rft --from-swim: the coefficients are not determined by these swims \
-             (every grid point singular)",
-        )
+        Error::input(format!(
+            "calibrate-rft --from-swim: the coefficients are not determined by these {} \
+             swims (every grid point singular, or, with the force balance of each swim imposed, \
+             as many swims as coefficients: give at most 3, or --unbalanced)",
+            data.len()
+        ))
     })?;
     let law = RodLaw {
         reference_depth_m: REFERENCE_DEPTH_M,
