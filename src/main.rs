@@ -228,6 +228,34 @@ enum BenchCmd {
         #[arg(long, default_value_t = 1e-5)]
         dt: f64,
     },
+    /// An RFT scene (default: the paper scene with the swim-fitted rod law) at a ladder of
+    /// time steps, one thread: simulated s per wall and CPU s, µs per step, the step's split,
+    /// η and speed against the finest dt.
+    Rft {
+        /// Scene file (default: configs/paper-rft-rod-ends.toml with
+        /// medium.coefficients="rft-swim-plastic6mm.toml").
+        #[arg(long)]
+        scene: Option<PathBuf>,
+        /// Override a scene value: key.path=value (repeatable), as in `run`.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+        /// Time steps (s), comma-separated.
+        #[arg(long, value_delimiter = ',', default_values_t = sandswim::bench::rft::DEFAULT_DTS)]
+        dt: Vec<f64>,
+        /// Also write the ladder as CSV to this file.
+        #[arg(long)]
+        csv: Option<PathBuf>,
+    },
+    /// A minimal articulated-body (Featherstone) step of the built-in 7-link chain: the floor
+    /// a multibody step could reach (bench only; runs use the rapier multibody).
+    Aba {
+        /// Steps to time.
+        #[arg(long, default_value_t = 200_000)]
+        steps: u64,
+        /// Time step (s).
+        #[arg(long, default_value_t = 1e-3)]
+        dt: f64,
+    },
 }
 
 fn main() -> ExitCode {
@@ -331,6 +359,40 @@ fn dispatch(cmd: Command) -> sandswim::Result<()> {
                 "robot {} ({} links), dt {:e} s: {} steps in {:.2} s wall\n  \
                  {:.2} s wall per simulated second, {:.1} µs per step",
                 r.robot, r.links, r.dt_s, r.steps, r.wall_s, r.wall_s_per_sim_s, r.us_per_step
+            );
+            Ok(())
+        }
+        Command::Bench(BenchCmd::Rft {
+            scene,
+            set,
+            dt,
+            csv,
+        }) => {
+            let rows = sandswim::bench::rft::bench_rft(&sandswim::bench::rft::RftBenchOptions {
+                scene,
+                set,
+                dts: dt,
+            })?;
+            print!("{}", sandswim::bench::rft::table(&rows));
+            if let Some(path) = csv {
+                sandswim::bench::rft::write_csv(&path, &rows)?;
+            }
+            Ok(())
+        }
+        Command::Bench(BenchCmd::Aba { steps, dt }) => {
+            let r = sandswim::bench::aba::bench_aba(steps, dt)?;
+            println!(
+                "articulated-body step ({} links, {} dofs), dt {:e} s: {} steps in {:.3} s wall, \
+                 {} CPU\n  {:.3} µs per step (wall), {} per step (CPU)",
+                r.links,
+                r.dofs,
+                r.dt_s,
+                r.steps,
+                r.wall_s,
+                r.cpu_s.map_or("n/a".into(), |c| format!("{c:.3} s")),
+                r.us_per_step,
+                r.cpu_us_per_step
+                    .map_or("n/a".into(), |c| format!("{c:.3} µs")),
             );
             Ok(())
         }

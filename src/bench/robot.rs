@@ -1,6 +1,6 @@
-//! Benchmarks of the robot alone (the DEM's are in `medium::dem::bench`): wall time per
-//! simulated second of the built-in 7-link robot gaiting in vacuum, everything of a real run's
-//! step included (controller, servos, medium call, rapier step, projection, read-outs).
+//! The robot alone: wall time per simulated second of the built-in 7-link robot gaiting in
+//! vacuum, everything of a real run's step included (controller, servos, medium call, rapier
+//! step, projection, read-outs).
 
 use crate::error::Result;
 use crate::scene::LoadedScene;
