@@ -200,6 +200,10 @@ struct SweepArgs {
     /// Run only the runs with index % N == I (I/N, e.g. 0/4); writes sweep-shard-I-of-N.csv.
     #[arg(long, value_name = "I/N")]
     shard: Option<String>,
+    /// Runs at a time (default: one per core when every run's medium is single-threaded —
+    /// RFT, floor, vacuum — else 1). sweep.csv is the same, in run order, for any number.
+    #[arg(long)]
+    jobs: Option<usize>,
 }
 
 #[derive(Subcommand)]
@@ -576,7 +580,9 @@ fn sweep(a: SweepArgs) -> sandswim::Result<()> {
         )),
         out.display()
     );
-    let o = sweep::run_sweep(&sw, &out, &sweep_opts(shard))?;
+    let mut opts = sweep_opts(shard);
+    opts.jobs = a.jobs.map(|j| j.max(1));
+    let o = sweep::run_sweep(&sw, &out, &opts)?;
     println!("done: {} runs, table {}", o.runs, o.table.display());
     Ok(())
 }
@@ -588,6 +594,8 @@ fn sweep_opts(
         shard,
         progress: std::io::stderr().is_terminal(),
         interrupt: Some(interrupt_flag()),
+        // the studies built on sweeps (tradeoff, stability) time their runs: one at a time
+        jobs: Some(1),
     }
 }
 

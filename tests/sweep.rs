@@ -192,3 +192,53 @@ fn bad_sweep_input_exits_2_naming_the_field() {
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(stderr(&o).contains("no runs"), "{}", stderr(&o));
 }
+
+/// `--jobs 2` runs two runs at a time and writes the same sweep.csv as `--jobs 1`, row for
+/// row in run order (all but the wall time), and the same time series in every run: the runs
+/// are deterministic and independent, and the table waits for each run in turn. A tiny RFT
+/// sweep (the paper scene, 2 s at its dt of 1e-3 s: 0.1–0.2 s of wall time per run).
+#[test]
+fn two_jobs_write_the_table_of_one() {
+    let dir = tempfile::tempdir().unwrap();
+    let base = std::env::current_dir()
+        .unwrap()
+        .join("configs/paper-rft-rod-ends.toml");
+    let text = format!(
+        r#"base = "{}"
+set = ["time.duration_s=2.0"]
+[grid]
+controller.frequency_hz = [1.0, 2.0, 3.0]
+"#,
+        base.display().to_string().replace('\\', "/")
+    );
+    let file = dir.path().join("rft.toml");
+    std::fs::write(&file, text).unwrap();
+    let mut tables = Vec::new();
+    for jobs in ["1", "2"] {
+        let out = dir.path().join(format!("jobs{jobs}"));
+        let o = sandswim(&["sweep", s(&file), "--out", s(&out), "--jobs", jobs]);
+        assert_eq!(o.status.code(), Some(0), "--jobs {jobs}: {}", stderr(&o));
+        let (h, mut rows) = read_table(&out.join("sweep.csv"));
+        let wall = h.iter().position(|c| c == "wall_time_s").unwrap();
+        for r in &mut rows {
+            r[wall].clear();
+        }
+        let series: Vec<String> = (0..3)
+            .map(|i| {
+                std::fs::read_to_string(out.join(format!("run-{i:03}/timeseries.csv"))).unwrap()
+            })
+            .collect();
+        tables.push((h, rows, series));
+    }
+    let (h, rows, _) = &tables[0];
+    assert_eq!(
+        rows.iter().map(|r| r[0].as_str()).collect::<Vec<_>>(),
+        ["0", "1", "2"]
+    );
+    let eta = h.iter().position(|c| c == "eta").unwrap();
+    assert!(
+        rows.iter().all(|r| r[eta].parse::<f64>().is_ok()),
+        "{rows:?}"
+    );
+    assert_eq!(tables[0], tables[1], "--jobs 2 differs from --jobs 1");
+}

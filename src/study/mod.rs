@@ -4,6 +4,7 @@
 //! `calibrate-rft` fits to.
 
 pub mod drag;
+pub mod in_order;
 pub mod rft_calibrate;
 pub mod stability;
 pub mod sweep;

@@ -31,6 +31,7 @@ use crate::fsio::write_atomic;
 use crate::output::plots::{self, SweepPlot, SweepSeries};
 use crate::run::{run_scene, RunOptions};
 use crate::scene::LoadedScene;
+use crate::study::in_order::run_in_order;
 use serde::de::{self, Deserializer, MapAccess, SeqAccess, Visitor};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -442,8 +443,25 @@ pub struct SweepOptions {
     pub shard: Option<Shard>,
     /// Progress bar for each run (the CLI sets it on a terminal).
     pub progress: bool,
-    /// Set by a Ctrl-C handler: the current run stops, the sweep stops after recording it.
+    /// Set by a Ctrl-C handler: the current runs stop, the sweep stops after recording them.
     pub interrupt: Option<Arc<AtomicBool>>,
+    /// Runs at a time (`None`: [`default_jobs`]). The table is the same for any number.
+    pub jobs: Option<usize>,
+}
+
+/// Runs at a time when the user does not say: one per core when every run's medium steps on
+/// one thread (RFT, floor, vacuum), else 1: a DEM or LAMMPS run already uses the cores (its
+/// `medium.threads`), and two of them side by side would only share them.
+pub fn default_jobs(sweep: &Sweep, runs: &[&RunSpec]) -> usize {
+    let single_threaded = runs.iter().all(|r| {
+        LoadedScene::from_file(&sweep.base, &r.set)
+            .is_ok_and(|s| matches!(s.scene.medium.kind(), "rft" | "floor" | "vacuum"))
+    });
+    if single_threaded {
+        std::thread::available_parallelism().map_or(1, |n| n.get())
+    } else {
+        1
+    }
 }
 
 /// What a sweep did.
@@ -521,13 +539,20 @@ pub fn run_sweep(sweep: &Sweep, out: &Path, opts: &SweepOptions) -> Result<Sweep
         .collect();
     let mut rows: Vec<Vec<String>> = Vec::new();
     write_table(&table, &header, &rows)?;
+    let jobs = opts.jobs.unwrap_or_else(|| default_jobs(sweep, &mine));
     let run_opts = RunOptions {
-        progress: opts.progress,
+        // one bar per run would garble a terminal when runs go side by side
+        progress: opts.progress && jobs <= 1,
         interrupt: opts.interrupt.clone(),
         checkpoint_every_s: None,
     };
+    if jobs > 1 {
+        eprintln!("sweep: {jobs} runs at a time");
+    }
     let (mut failed, mut interrupted) = (0, false);
-    for (k, run) in mine.iter().enumerate() {
+    let mut outcome: Result<()> = Ok(());
+    let one_run = |k: usize| {
+        let run = mine[k];
         let dir = out.join(format!("run-{:03}", run.index));
         eprintln!(
             "sweep: [{}/{}] run-{:03} {} → {}",
@@ -547,17 +572,26 @@ pub fn run_sweep(sweep: &Sweep, out: &Path, opts: &SweepOptions) -> Result<Sweep
                 let partial = std::fs::read_to_string(dir.join("summary.json"))
                     .ok()
                     .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok());
-                interrupted = matches!(e, Error::Interrupted);
-                (partial, Some(e.to_string()))
+                (partial, Some(e))
             }
         };
+        (summary, error, start.elapsed().as_secs_f64())
+    };
+    // Rows go into the table in run order, whichever run finishes first.
+    run_in_order(mine.len(), jobs, one_run, |k, (summary, error, secs)| {
+        let run = mine[k];
+        interrupted |= matches!(error, Some(Error::Interrupted));
+        let error = error.map(|e| e.to_string());
         let mut row = vec![run.index.to_string(), run.label.clone()];
         row.extend(run.values.iter().map(|v| v.clone().unwrap_or_default()));
         row.push(error.is_none().to_string());
         row.push(error.clone().unwrap_or_default());
         row.extend(summary_cells(summary.as_ref()));
         rows.push(row);
-        write_table(&table, &header, &rows)?;
+        if let Err(e) = write_table(&table, &header, &rows) {
+            outcome = Err(e);
+            return false;
+        }
         match &error {
             None => {
                 let m = summary
@@ -566,10 +600,8 @@ pub fn run_sweep(sweep: &Sweep, out: &Path, opts: &SweepOptions) -> Result<Sweep
                     .and_then(|v| v.as_f64())
                     .map_or("n/a".to_string(), |x| format!("{x:.4}"));
                 eprintln!(
-                    "sweep: run-{:03} done in {:.1} s: {} = {m}",
-                    run.index,
-                    start.elapsed().as_secs_f64(),
-                    sweep.metric
+                    "sweep: run-{:03} done in {secs:.1} s: {} = {m}",
+                    run.index, sweep.metric
                 );
             }
             Some(e) => {
@@ -577,10 +609,9 @@ pub fn run_sweep(sweep: &Sweep, out: &Path, opts: &SweepOptions) -> Result<Sweep
                 eprintln!("sweep: run-{:03} FAILED: {e}", run.index);
             }
         }
-        if interrupted {
-            break;
-        }
-    }
+        !interrupted
+    });
+    outcome?;
     if opts.shard.is_none() {
         plot_table(out, &header, &rows, sweep.x.as_deref(), &sweep.metric);
     }
