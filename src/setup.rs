@@ -9,7 +9,7 @@ pub mod servos;
 
 pub use controller::{body_chain, joint_infos, swim_path};
 pub use robot::{load_robot, robot_hash, start_pose};
-pub use servos::{digital_servo_warnings, servo_params};
+pub use servos::{continuous_servo_warnings, digital_servo_warnings, servo_params};
 
 use crate::error::Result;
 use crate::math::Vector;
@@ -92,7 +92,11 @@ pub fn build_with(scene: &LoadedScene, opts: &BuildOptions) -> Result<Setup> {
     for w in &warnings {
         eprintln!("warning: {w}");
     }
-    for w in digital_servo_warnings(&model, &servos, s.time.dt_s) {
+    let dt = s.time.dt_s;
+    let servo_warnings = digital_servo_warnings(&model, &servos, dt)
+        .into_iter()
+        .chain(continuous_servo_warnings(&model, &servos, dt));
+    for w in servo_warnings {
         eprintln!("warning: {w}");
         warnings.push(w);
     }

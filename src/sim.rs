@@ -552,8 +552,26 @@ impl Simulation {
         }
     }
 
-    /// The robot's state must stay finite.
+    /// The robot's state must stay finite, and no joint may turn faster than
+    /// [`RUNAWAY_SPEED_FACTOR`] times its servo's no-load speed: a servo cannot drive it there,
+    /// so a joint that gets there is a step gone unstable that has not reached infinity yet
+    /// (the RFT paper scene at dt 5e-2 s: joint speeds ~1e21 rad/s, every number finite).
     fn check_robot(&self) -> Result<()> {
+        for (k, (&w, s)) in self.state.velocities.iter().zip(&self.servos).enumerate() {
+            let limit = RUNAWAY_SPEED_FACTOR * s.params.max_speed;
+            if limit.is_finite() && w.abs() > limit {
+                return Err(Error::run(format!(
+                    "unstable: joint '{}' turns at {w:.3e} rad/s at step {} (t = {:.6} s), more \
+                     than {RUNAWAY_SPEED_FACTOR}× its servo's no-load speed {} rad/s; reduce \
+                     time.dt_s (now {:e} s) or the servo gains",
+                    self.model.joints[k].name,
+                    self.steps,
+                    self.time(),
+                    s.params.max_speed,
+                    self.dt
+                )));
+            }
+        }
         for (i, l) in self.links.iter().enumerate() {
             if !(l.com.is_finite() && l.linvel.is_finite() && l.angvel.is_finite()) {
                 return Err(Error::run(format!(
@@ -569,6 +587,9 @@ impl Simulation {
         Ok(())
     }
 }
+
+/// A joint faster than this many times its servo's no-load speed trips the watchdog.
+pub const RUNAWAY_SPEED_FACTOR: f64 = 20.0;
 
 /// Physics steps per controller tick: round(1 / (rate·dt)), at least 1; every step without a
 /// rate.
