@@ -47,6 +47,9 @@ fn swim(states: bool) -> (tempfile::TempDir, PathBuf) {
         .args([
             "--set",
             "time.duration_s=1.5",
+            // the dt the fit-back tolerances were set at (the scene's own is 1e-3 s)
+            "--set",
+            "time.dt_s=5e-5",
             "--set",
             "gravity_m_s2=[0.0, 0.0, -9.81]",
             "--set",

@@ -33,7 +33,7 @@ fn tally_summary_equals_run_scene_summary() {
     let mut setup = sandswim::setup::build(&scene).unwrap();
     let mut tally = Tally::new(&scene, &mut setup);
     let mut sim = setup.sim;
-    assert_eq!(tally.total_steps(), 40_000);
+    assert_eq!(tally.total_steps(), 2_000); // dt 1e-3 s
     while sim.steps() < tally.total_steps() {
         tally.step(&mut sim).unwrap();
     }
