@@ -214,7 +214,7 @@ impl AbaChain {
         let n = self.links();
         self.v[0] = self.base_vel;
         self.c[0] = V6::zeros();
-        for i in 0..n {
+        for (i, f) in f_ext.iter().enumerate().take(n) {
             if i > 0 {
                 let a = self.axis[i];
                 let rot = self.origin_rot[i] * UnitQuaternion::from_scaled_axis(a * self.q[i]);
@@ -227,7 +227,7 @@ impl AbaChain {
                 self.c[i] = cross_motion(&self.v[i], &vj);
             }
             self.ia[i] = self.inertia[i];
-            self.pa[i] = cross_force(&self.v[i], &(self.inertia[i] * self.v[i])) - f_ext[i];
+            self.pa[i] = cross_force(&self.v[i], &(self.inertia[i] * self.v[i])) - f;
         }
         for i in (1..n).rev() {
             let s = self.s(i);
