@@ -1,7 +1,7 @@
-//! Where RFT must not be used, the program says so (issue 23, item 3): the swim-fitted law
-//! (configs/rft-swim-plastic6mm.toml) carries the range of gaits, depths and robots on which
-//! its η was checked against the DEM (`[validity]`, from the held-out table of docs/rft.md);
-//! a run outside it is warned at the start and in summary.json, naming the range, and a law
+//! Where RFT must not be used, the program says so (issue 23, item 3): the swim-fitted laws
+//! (configs/rft-swim-plastic6mm.toml, rft-swim3-plastic6mm.toml) carry the range of gaits,
+//! depths and robots on which their η was checked against the DEM (`[validity]`, from the
+//! held-out tables of docs/rft.md); a run outside it is warned at the start and in summary.json, naming the range, and a law
 //! without a range says that it has none. The facts checked: the warning appears exactly
 //! when a value leaves the committed range, and it reaches the summary.
 
@@ -11,13 +11,16 @@ use sandswim::scene::LoadedScene;
 use std::path::Path;
 
 const SCENE: &str = "configs/paper-rft-rod-ends.toml";
-const SWIM_LAW: &str = "configs/rft-swim-plastic6mm.toml";
+/// The committed swim-fitted laws (file names relative to configs/): fitted to one swim, and
+/// to three.
+const SWIM_LAWS: [&str; 2] = ["rft-swim-plastic6mm.toml", "rft-swim3-plastic6mm.toml"];
 
-fn validity_warnings(set: &[&str]) -> Vec<String> {
-    let mut all = vec![format!(
-        "medium.coefficients=\"{}\"",
-        "rft-swim-plastic6mm.toml"
-    )];
+/// The RFT-law warnings of the paper scene with `law`, buried at `depth`, with `set` on top.
+fn validity_warnings(law: &str, depth: f64, set: &[&str]) -> Vec<String> {
+    let mut all = vec![
+        format!("medium.coefficients=\"{law}\""),
+        format!("medium.burial_depth_m={depth}"),
+    ];
     all.extend(set.iter().map(|s| s.to_string()));
     let scene = LoadedScene::from_file(Path::new(SCENE), &all).unwrap();
     sandswim::setup::build(&scene)
@@ -28,31 +31,47 @@ fn validity_warnings(set: &[&str]) -> Vec<String> {
         .collect()
 }
 
-/// Every point of the committed range's corners and the training gait is silent; one step
-/// outside each end of each range, or another robot, gives one warning naming that range.
+/// The training gait at the middle of the depth range, and each end of each range, is
+/// silent; 20 % outside an end of a range, or another robot, gives one warning naming that
+/// range.
 #[test]
 fn runs_outside_the_validated_range_are_warned_by_name() {
-    let file = CoefficientFile::load(Path::new(SWIM_LAW)).unwrap();
+    for law in SWIM_LAWS {
+        outside_warned(law);
+    }
+}
+
+fn outside_warned(law: &str) {
+    let file = CoefficientFile::load(&Path::new("configs").join(law)).unwrap();
     let v = file
         .validity
-        .expect("the swim-fitted law has a [validity] table");
-    assert!(validity_warnings(&[]).is_empty(), "the training gait");
+        .unwrap_or_else(|| panic!("{law} has a [validity] table"));
     let lo = |r: [f64; 2]| r[0];
     let hi = |r: [f64; 2]| r[1];
+    let mid = 0.5 * (lo(v.burial_depth_m) + hi(v.burial_depth_m));
+    assert!(
+        validity_warnings(law, mid, &[]).is_empty(),
+        "{law}: the training gait"
+    );
     let corners = [
         format!("controller.frequency_hz={}", lo(v.frequency_hz)),
         format!("controller.frequency_hz={}", hi(v.frequency_hz)),
+        format!("controller.periods_on_body={}", lo(v.periods_on_body)),
         format!("controller.periods_on_body={}", hi(v.periods_on_body)),
         format!(
             "controller.amplitude_over_wavelength={}",
             lo(v.amplitude_over_wavelength)
         ),
+        format!(
+            "controller.amplitude_over_wavelength={}",
+            hi(v.amplitude_over_wavelength)
+        ),
         format!("medium.burial_depth_m={}", lo(v.burial_depth_m)),
         format!("medium.burial_depth_m={}", hi(v.burial_depth_m)),
     ];
     for c in &corners {
-        let w = validity_warnings(&[c.as_str()]);
-        assert!(w.is_empty(), "{c}: {w:?}");
+        let w = validity_warnings(law, mid, &[c.as_str()]);
+        assert!(w.is_empty(), "{law} {c}: {w:?}");
     }
     let outside = [
         (
@@ -84,8 +103,8 @@ fn runs_outside_the_validated_range_are_warned_by_name() {
         ),
     ];
     for (set, what) in &outside {
-        let w = validity_warnings(&[set.as_str()]);
-        assert_eq!(w.len(), 1, "{set}: {w:?}");
+        let w = validity_warnings(law, mid, &[set.as_str()]);
+        assert_eq!(w.len(), 1, "{law} {set}: {w:?}");
         assert!(
             w[0].contains(what) && w[0].contains("validated on"),
             "{set}: {}",
@@ -116,6 +135,7 @@ fn the_warning_reaches_the_summary_and_an_unvalidated_law_says_so() {
     };
     let w = run(&[
         "medium.coefficients=\"rft-swim-plastic6mm.toml\"",
+        "medium.burial_depth_m=0.05",
         "controller.frequency_hz=4.0",
     ]);
     assert_eq!(w.len(), 1, "{w:?}");
