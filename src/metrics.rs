@@ -215,20 +215,26 @@ impl Metrics {
 mod tests {
     use super::*;
 
-    #[test]
-    fn speed_over_whole_cycles() {
+    /// The report of a 2 Hz gait (ramp 0.3 s) whose COM follows `com(t)` for 2 s, sampled
+    /// every 1 ms: cycle boundaries at 0.5, 1.0, 1.5, 2.0 s.
+    fn report_along(com: impl Fn(f64) -> Vector) -> MetricsReport {
         let g = GaitInfo {
             frequency_hz: 2.0,
             wavelength_m: 0.3,
             ramp_s: 0.3,
         };
         let mut m = Metrics::new(Some(g), 0.0);
-        // COM moving at 0.1 m/s along x from t = 0, sampled every 1 ms.
         for i in 0..=2000 {
             let t = i as f64 * 1e-3;
-            m.record_com(t, Vector::new(0.1 * t, 0.0, 0.0));
+            m.record_com(t, com(t));
         }
-        let r = m.report(0.35);
+        m.report(0.35)
+    }
+
+    #[test]
+    fn speed_over_whole_cycles() {
+        // COM moving at 0.1 m/s along x from t = 0.
+        let r = report_along(|t| Vector::new(0.1 * t, 0.0, 0.0));
         // Boundaries at 0.5, 1.0, 1.5, 2.0: three whole cycles.
         assert_eq!(r.cycles_measured, 3);
         assert!((r.forward_speed_m_s.unwrap() - 0.1).abs() < 1e-9);
@@ -240,17 +246,7 @@ mod tests {
     /// mean height is that at their middle, −12.5 mm (the trapezoid rule is exact on a line).
     #[test]
     fn mean_height_over_whole_cycles() {
-        let g = GaitInfo {
-            frequency_hz: 2.0,
-            wavelength_m: 0.3,
-            ramp_s: 0.3,
-        };
-        let mut m = Metrics::new(Some(g), 0.0);
-        for i in 0..=2000 {
-            let t = i as f64 * 1e-3;
-            m.record_com(t, Vector::new(0.0, 0.0, -0.01 * t));
-        }
-        let r = m.report(0.35);
+        let r = report_along(|t| Vector::new(0.0, 0.0, -0.01 * t));
         assert!((r.mean_com_height_m.unwrap() + 0.0125).abs() < 1e-12);
         assert!((r.vertical_speed_m_s.unwrap() + 0.01).abs() < 1e-12);
     }
