@@ -29,8 +29,9 @@ use std::path::{Path, PathBuf};
 
 /// First bytes of a checkpoint file.
 pub const MAGIC: &[u8; 8] = b"SANDCKPT";
-/// The format version this build writes and reads.
-pub const VERSION: u32 = 1;
+/// The format version this build writes and reads (2: the DEM medium's impact peaks,
+/// `grains::impact_watch`, follow its world's state).
+pub const VERSION: u32 = 2;
 /// The file name in the output directory.
 pub const FILE_NAME: &str = "checkpoint.bin";
 

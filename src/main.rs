@@ -36,6 +36,10 @@ enum Command {
         /// Write DIR/checkpoint.bin every T simulated seconds (see `sandswim resume`).
         #[arg(long, value_name = "T")]
         checkpoint_every: Option<f64>,
+        /// Resolve the scene's time step (`time.dt_s = "auto"` with its reasoning), print it
+        /// as summary.json's `time_step` object and stop: nothing is simulated or written.
+        #[arg(long)]
+        dry_run: bool,
     },
     /// Continue a run from DIR/checkpoint.bin (bit-identical to the uninterrupted run).
     Resume {
@@ -277,7 +281,14 @@ fn dispatch(cmd: Command) -> sandswim::Result<()> {
             set,
             out,
             checkpoint_every,
-        } => run(scene, set, out, checkpoint_every),
+            dry_run,
+        } => {
+            if dry_run {
+                dry_run_step(scene, set)
+            } else {
+                run(scene, set, out, checkpoint_every)
+            }
+        }
         Command::Resume {
             dir,
             checkpoint_every,
@@ -699,6 +710,19 @@ fn stability(c: StabilityCmd) -> sandswim::Result<()> {
             Ok(())
         }
     }
+}
+
+/// `sandswim run --dry-run`: the scene's step as the set-up resolves it.
+fn dry_run_step(scene: Option<PathBuf>, set: Vec<String>) -> sandswim::Result<()> {
+    let loaded = match &scene {
+        Some(p) => LoadedScene::from_file(p, &set)?,
+        None => LoadedScene::builtin_default(&set)?,
+    };
+    let step = sandswim::setup::resolve_time_step(&loaded)?;
+    let json =
+        serde_json::to_string_pretty(&step).map_err(|e| sandswim::Error::run(e.to_string()))?;
+    println!("{json}");
+    Ok(())
 }
 
 fn run(

@@ -35,9 +35,10 @@ pub struct RunOptions {
     pub checkpoint_every_s: Option<f64>,
 }
 
-/// Steps in a whole run of `scene`: its duration over its dt, rounded.
-pub fn total_steps(scene: &crate::scene::Scene) -> u64 {
-    (scene.time.duration_s / scene.time.dt_s).round() as u64
+/// Steps in a whole run of `scene` stepping with `dt_s` (the set-up's, `Setup::time_step`):
+/// its duration over dt, rounded.
+pub fn total_steps(scene: &crate::scene::Scene, dt_s: f64) -> u64 {
+    (scene.time.duration_s / dt_s).round() as u64
 }
 
 /// Seconds of wall time between refreshes of summary.json during a run.
@@ -89,7 +90,7 @@ fn run_from(
     }
     let mut sim = setup.sim;
     let s = &scene.scene;
-    let total_steps = total_steps(s);
+    let total_steps = total_steps(s, sim.dt());
     let every_s = opts
         .checkpoint_every_s
         .or(resumed.as_ref().map(|c| c.every_s))

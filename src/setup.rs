@@ -6,6 +6,7 @@
 pub mod controller;
 pub mod robot;
 pub mod servos;
+pub mod time_step;
 
 pub use controller::{body_chain, joint_infos, swim_path};
 pub use robot::{load_robot, robot_hash, start_pose};
@@ -13,7 +14,7 @@ pub use servos::{digital_servo_warnings, servo_params};
 
 use crate::error::Result;
 use crate::math::Vector;
-use crate::medium::build::{MediumPlan, SceneContext};
+use crate::medium::build::{MediumPlan, SceneContext, StepChoice};
 use crate::medium::Medium;
 use crate::metrics::GaitInfo;
 use crate::robot::{RobotBody, RobotModel};
@@ -37,6 +38,8 @@ pub struct Setup {
     pub bed_hash: Option<String>,
     /// The medium's free surface height (m; see `MediumPlan::free_surface_height`).
     pub free_surface_height_m: Option<f64>,
+    /// The step robot and medium share, and why (`time_step`).
+    pub time_step: StepChoice,
 }
 
 /// Options of `build_with` that a scene does not say.
@@ -58,7 +61,6 @@ pub fn scene_context<'a>(
         source: &scene.source,
         resolve: Box::new(|p| scene.resolve(p)),
         gravity_m_s2: s.gravity_m_s2,
-        dt_s: s.time.dt_s,
         duration_s: s.time.duration_s,
         swim_path: Box::new(move || match model {
             Some(m) => swim_path(m, scene),
@@ -83,23 +85,25 @@ pub fn build_with(scene: &LoadedScene, opts: &BuildOptions) -> Result<Setup> {
     let plan = scene.scene.medium.plan(&ctx)?;
     let s = &scene.scene;
     let g = s.gravity_m_s2;
+    let step = time_step::resolve(scene, &model, plan.as_ref())?;
+    let dt = step.dt_s;
     let start = start_pose(&model, scene, plan.as_ref())?;
-    let mut robot = RobotBody::build(&model, &start, s.time.dt_s, Vector::new(g[0], g[1], g[2]))?;
+    let mut robot = RobotBody::build(&model, &start, dt, Vector::new(g[0], g[1], g[2]))?;
     robot.momentum_projection = s.robot.momentum_projection;
     let servos = servo_params(&model, scene)?;
     let body_length_m = model.body_length();
-    let control = controller::build(&model, scene, opts.controller_log.as_ref())?;
+    let control = controller::build(&model, scene, dt, opts.controller_log.as_ref())?;
     let mut warnings = model.warnings.clone();
     warnings.extend(plan.start_warnings(start.root.translation, (ctx.swim_path)()?));
     for w in &warnings {
         eprintln!("warning: {w}");
     }
-    for w in digital_servo_warnings(&model, &servos, s.time.dt_s) {
+    for w in digital_servo_warnings(&model, &servos, dt) {
         eprintln!("warning: {w}");
         warnings.push(w);
     }
-    let medium = medium_for(plan.as_ref(), &robot)?;
-    for w in plan.medium_warnings(medium.as_ref()) {
+    let medium = medium_for(plan.as_ref(), &robot, &step)?;
+    for w in plan.medium_warnings(medium.as_ref(), dt) {
         eprintln!("warning: {w}");
         warnings.push(w);
     }
@@ -119,12 +123,27 @@ pub fn build_with(scene: &LoadedScene, opts: &BuildOptions) -> Result<Setup> {
         robot_hash,
         bed_hash,
         free_surface_height_m,
+        time_step: step,
     })
 }
 
-/// The plan's medium around `robot` as it starts.
-fn medium_for(plan: &dyn MediumPlan, robot: &RobotBody) -> Result<Box<dyn Medium>> {
+/// The step `scene` would run with (`time_step::resolve`), from the robot and the medium's
+/// plan (its bed read or poured) without building the simulation: `sandswim run --dry-run`,
+/// and studies that derive steps from a scene's.
+pub fn resolve_time_step(scene: &LoadedScene) -> Result<StepChoice> {
+    let model = load_robot(scene)?;
+    let ctx = scene_context(scene, Some(&model));
+    let plan = scene.scene.medium.plan(&ctx)?;
+    time_step::resolve(scene, &model, plan.as_ref())
+}
+
+/// The plan's medium around `robot` as it starts, stepping with `step`.
+fn medium_for(
+    plan: &dyn MediumPlan,
+    robot: &RobotBody,
+    step: &StepChoice,
+) -> Result<Box<dyn Medium>> {
     let mut links = Vec::new();
     robot.read_link_states(&mut links);
-    plan.build(&links, robot.link_shapes())
+    plan.build(&links, robot.link_shapes(), step)
 }

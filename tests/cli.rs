@@ -120,6 +120,8 @@ fn default_scene_writes_every_summary_key() {
         "wall_time_s",
         "steps",
         "dt_s",
+        "time_step",
+        "impacts",
         "particles",
         "body_length_m",
         "frequency_hz",

@@ -154,10 +154,11 @@ impl Scene {
         self.inner.scene.time.duration_s
     }
 
-    /// time.dt_s (s).
+    /// time.dt_s (s); None for "auto" (resolved when the simulation is built: its
+    /// summary's time_step says to what).
     #[getter]
-    fn dt_s(&self) -> f64 {
-        self.inner.scene.time.dt_s
+    fn dt_s(&self) -> Option<f64> {
+        self.inner.scene.time.dt_s.seconds()
     }
 
     fn __repr__(&self) -> String {

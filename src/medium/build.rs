@@ -8,6 +8,7 @@
 use super::Medium;
 use crate::error::{Error, Result};
 use crate::math::Vector;
+use crate::medium::grains::{GrainLaw, ImpactEstimate};
 use crate::step::{LinkShapes, LinkState};
 use std::path::PathBuf;
 
@@ -19,8 +20,6 @@ pub struct SceneContext<'a> {
     pub resolve: Box<dyn Fn(&str) -> PathBuf + 'a>,
     /// Gravity (m/s²), z up.
     pub gravity_m_s2: [f64; 3],
-    /// The scene's time step (s), shared by robot and medium.
-    pub dt_s: f64,
     /// Simulated duration (s).
     pub duration_s: f64,
     /// Where the robot will go, for media sized to its path (a DEM bed's copies): asked only
@@ -70,6 +69,34 @@ pub fn prefix_input(source: &str, e: Error) -> Error {
     }
 }
 
+/// The step robot and medium share, as the set-up chose it (`setup::time_step`), and why:
+/// `summary.json`'s `time_step`.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct StepChoice {
+    pub dt_s: f64,
+    /// The scene asked for `"auto"`.
+    pub auto: bool,
+    /// The fastest impacts foreseen (grain media; `None` for the others).
+    pub estimate: Option<ImpactEstimate>,
+    /// The estimate's collision time over dt.
+    pub steps_per_collision: Option<f64>,
+    /// One sentence of how dt follows from the estimate (grain media).
+    pub reasoning: Option<String>,
+}
+
+impl StepChoice {
+    /// The step `dt_s`, chosen by `"auto"` when `auto`, with the impacts foreseen.
+    pub fn new(dt_s: f64, auto: bool, estimate: Option<ImpactEstimate>) -> StepChoice {
+        StepChoice {
+            dt_s,
+            auto,
+            estimate,
+            steps_per_collision: estimate.map(|e| e.collision_s / dt_s),
+            reasoning: estimate.map(|e| e.reasoning(dt_s)),
+        }
+    }
+}
+
 /// Where a wave-driven robot can go: its length, lateral envelope (half-width of the swept
 /// band) and an upper estimate of its forward travel (m).
 #[derive(Clone, Copy, Debug)]
@@ -81,7 +108,8 @@ pub struct SwimPath {
 
 /// A medium whose inputs are loaded, waiting for the robot. `setup` calls, in order:
 /// [`root_position`](Self::root_position) (before the robot is built),
-/// [`start_warnings`](Self::start_warnings), [`build`](Self::build) (with the robot placed),
+/// [`start_warnings`](Self::start_warnings), [`grain_law`](Self::grain_law) (for the step),
+/// [`build`](Self::build) (with the robot placed),
 /// [`medium_warnings`](Self::medium_warnings).
 pub trait MediumPlan {
     /// Hash of the medium's input file as read (a bed), for the summary and checkpoints;
@@ -110,11 +138,23 @@ pub trait MediumPlan {
         Vec::new()
     }
 
-    /// The medium around the robot at its start: every link's state and shapes.
-    fn build(&self, links: &[LinkState], shapes: &[LinkShapes]) -> Result<Box<dyn Medium>>;
+    /// What the step depends on in the medium's grain law (`time.dt_s = "auto"`); `None`
+    /// for media without grains, which refuse `"auto"`.
+    fn grain_law(&self) -> Option<GrainLaw> {
+        None
+    }
 
-    /// What the user should know about the built medium (its cost, …).
-    fn medium_warnings(&self, _medium: &dyn Medium) -> Vec<String> {
+    /// The medium around the robot at its start: every link's state and shapes, stepping
+    /// with `step`.
+    fn build(
+        &self,
+        links: &[LinkState],
+        shapes: &[LinkShapes],
+        step: &StepChoice,
+    ) -> Result<Box<dyn Medium>>;
+
+    /// What the user should know about the built medium stepping with `dt_s` (its cost, …).
+    fn medium_warnings(&self, _medium: &dyn Medium, _dt_s: f64) -> Vec<String> {
         Vec::new()
     }
 }

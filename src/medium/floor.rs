@@ -44,7 +44,12 @@ impl FloorSection {
 }
 
 impl MediumPlan for FloorSection {
-    fn build(&self, _links: &[LinkState], _shapes: &[LinkShapes]) -> Result<Box<dyn Medium>> {
+    fn build(
+        &self,
+        _links: &[LinkState],
+        _shapes: &[LinkShapes],
+        _step: &crate::medium::build::StepChoice,
+    ) -> Result<Box<dyn Medium>> {
         Ok(Box::new(Floor::new(self.height_m, self.law())))
     }
 }

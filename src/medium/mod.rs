@@ -77,6 +77,18 @@ pub trait Medium: Send {
         Vec::new()
     }
 
+    /// The fastest impacts so far, for grain media that watch them
+    /// (`grains::impact_watch`); `None` for the others.
+    fn impacts(&self) -> Option<crate::medium::grains::Impacts> {
+        None
+    }
+
+    /// What the user should know about the run so far (DEM: impacts faster than the step
+    /// was chosen for); the summary lists them after the set-up's warnings.
+    fn run_warnings(&self) -> Vec<String> {
+        Vec::new()
+    }
+
     /// Why this medium's state cannot go into a checkpoint (`None`: it can). The LAMMPS
     /// medium's grains live in LAMMPS, spread over the ranks.
     fn checkpoint_refusal(&self) -> Option<String> {

@@ -28,7 +28,12 @@ impl Medium for Vacuum {
 
 /// Nothing to prepare: the plan of a vacuum is the vacuum.
 impl MediumPlan for Vacuum {
-    fn build(&self, _links: &[LinkState], _shapes: &[LinkShapes]) -> Result<Box<dyn Medium>> {
+    fn build(
+        &self,
+        _links: &[LinkState],
+        _shapes: &[LinkShapes],
+        _step: &crate::medium::build::StepChoice,
+    ) -> Result<Box<dyn Medium>> {
         Ok(Box::new(Vacuum))
     }
 }

@@ -24,6 +24,13 @@ pub struct Summary {
     pub wall_time_s: f64,
     pub steps: u64,
     pub dt_s: f64,
+    /// How dt was chosen: the scene's number or `"auto"`, the impacts foreseen (grain
+    /// media), the steps per collision at them and the reasoning (`medium::build::StepChoice`).
+    pub time_step: Option<crate::medium::build::StepChoice>,
+    /// The fastest impacts the run made (grain media watching them,
+    /// `medium::grains::impact_watch`): peak grain and grain–link speeds, peak overlaps,
+    /// and the steps per collision they left.
+    pub impacts: Option<crate::medium::grains::Impacts>,
     pub particles: usize,
     /// The medium's physical parameters in force (DEM: the contact law after the scene's
     /// `medium.contact` and `mu_body_particle`; see `Medium::parameters`).

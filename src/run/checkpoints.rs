@@ -37,7 +37,7 @@ impl<'a> Checkpoints<'a> {
             )));
         }
         let every_steps = if every_s > 0.0 {
-            ((every_s / scene.scene.time.dt_s).round() as u64).max(1)
+            ((every_s / sim.dt()).round() as u64).max(1)
         } else {
             0
         };

@@ -44,6 +44,7 @@ impl Recorders {
         out_dir: &Path,
         resumed: Option<&Checkpoint>,
     ) -> Result<Recorders> {
+        let dt = sim.dt();
         let mut metrics = Metrics::new(gait, scene.robot.heading_deg.to_radians());
         let mut midline = MidlineRecorder::new(sim.dt());
         let mut tracking = TrackingRecorder::new(sim);
@@ -93,14 +94,13 @@ impl Recorders {
                 )?
             }
         };
-        let t = &scene.time;
         Ok(Recorders {
             metrics,
             midline,
             tracking,
             frames,
             series,
-            sample_every: ((1.0 / (scene.output.sample_hz * t.dt_s)).round() as u64).max(1),
+            sample_every: ((1.0 / (scene.output.sample_hz * dt)).round() as u64).max(1),
         })
     }
 

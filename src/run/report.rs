@@ -17,6 +17,8 @@ pub struct Report {
     /// `None`: kept in memory only (`run::Tally`, a run a library caller steps).
     path: Option<PathBuf>,
     body_length_m: f64,
+    /// The set-up's warnings; the medium's run-time ones follow them.
+    setup_warnings: Vec<String>,
 }
 
 impl Report {
@@ -24,6 +26,7 @@ impl Report {
     /// written to `path` (`None`: never written, see [`json`](Self::json)).
     pub fn new(scene: &LoadedScene, setup: &mut Setup, path: Option<PathBuf>) -> Report {
         let sim = &setup.sim;
+        let setup_warnings = std::mem::take(&mut setup.warnings);
         let summary = Summary {
             sandswim_version: env!("CARGO_PKG_VERSION").into(),
             scene: scene.source.clone(),
@@ -33,8 +36,9 @@ impl Report {
             overrides: scene.overrides.clone(),
             robot: sim.model.name.clone(),
             medium: scene.scene.medium.kind().into(),
-            warnings: std::mem::take(&mut setup.warnings),
+            warnings: setup_warnings.clone(),
             dt_s: sim.dt(),
+            time_step: Some(setup.time_step.clone()),
             particles: sim.medium().particle_count(),
             medium_parameters: sim
                 .medium()
@@ -54,6 +58,7 @@ impl Report {
             summary,
             path,
             body_length_m: setup.body_length_m,
+            setup_warnings,
         }
     }
 
@@ -101,6 +106,9 @@ impl Report {
             0.0
         };
         summary.mean_active_fraction = sim.medium().mean_active_fraction();
+        summary.impacts = sim.medium().impacts();
+        summary.warnings = self.setup_warnings.clone();
+        summary.warnings.extend(sim.medium().run_warnings());
         let p = sim.profile();
         summary.profile_s = [
             ("control", p.control),

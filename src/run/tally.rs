@@ -33,7 +33,7 @@ impl Tally {
         Tally {
             report,
             metrics,
-            total_steps: super::total_steps(&scene.scene),
+            total_steps: super::total_steps(&scene.scene, setup.sim.dt()),
             wall_s: 0.0,
             error: None,
         }

@@ -6,7 +6,10 @@
 pub use crate::builtin;
 pub mod overrides;
 pub mod schema;
+pub mod time_step;
 mod validate;
+
+pub use time_step::TimeStep;
 
 pub use schema::*;
 

@@ -282,8 +282,9 @@ impl MediumSection {
 pub struct TimeSection {
     /// Simulated duration (s).
     pub duration_s: f64,
-    /// Time step (s), shared by robot and medium.
-    pub dt_s: f64,
+    /// Time step (s), shared by robot and medium, or `"auto"` (resolved once at set-up,
+    /// `setup::time_step`; everything after the set-up sees the number).
+    pub dt_s: super::TimeStep,
 }
 
 /// What is written.

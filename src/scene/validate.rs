@@ -66,17 +66,19 @@ impl Check<'_> {
 /// Checks every value of `scene`.
 pub fn validate(scene: &Scene, source: &str) -> Result<()> {
     let c = Check { source };
-    c.positive("time.dt_s", scene.time.dt_s)?;
     c.positive("time.duration_s", scene.time.duration_s)?;
-    if scene.time.dt_s > scene.time.duration_s {
-        return Err(c.fail(
-            "time.dt_s",
-            scene.time.dt_s,
-            &format!(
-                "is longer than time.duration_s = {}; use a smaller step",
-                scene.time.duration_s
-            ),
-        ));
+    if let Some(dt) = scene.time.dt_s.seconds() {
+        c.positive("time.dt_s", dt)?;
+        if dt > scene.time.duration_s {
+            return Err(c.fail(
+                "time.dt_s",
+                dt,
+                &format!(
+                    "is longer than time.duration_s = {}; use a smaller step",
+                    scene.time.duration_s
+                ),
+            ));
+        }
     }
     c.finite("gravity_m_s2", &scene.gravity_m_s2)?;
     c.finite("robot.position_m", &scene.robot.position_m)?;

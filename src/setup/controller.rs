@@ -24,11 +24,12 @@ pub struct Built {
     pub joint_amplitude_rad: Option<f64>,
 }
 
-/// The controller of `scene` for `model`; an external process's stderr goes to
-/// `controller_log` (`None`: sandswim's stderr).
+/// The controller of `scene` for `model` stepping with `dt_s`; an external process's stderr
+/// goes to `controller_log` (`None`: sandswim's stderr).
 pub fn build(
     model: &RobotModel,
     scene: &LoadedScene,
+    dt_s: f64,
     controller_log: Option<&PathBuf>,
 ) -> Result<Built> {
     let s = &scene.scene;
@@ -95,9 +96,8 @@ pub fn build(
                 robot: model.name.clone(),
                 joints: joint_infos(model),
                 // The rate the ticks really have: they fall on whole steps.
-                rate_hz: 1.0
-                    / (crate::sim::control_every(*rate_hz, s.time.dt_s) as f64 * s.time.dt_s),
-                dt_s: s.time.dt_s,
+                rate_hz: 1.0 / (crate::sim::control_every(*rate_hz, dt_s) as f64 * dt_s),
+                dt_s,
             };
             let c = ProcessController::spawn(&spec, hello)
                 .map_err(|e| prefix_input(&scene.source, e))?;
@@ -228,6 +228,64 @@ pub fn swim_path(model: &RobotModel, scene: &LoadedScene) -> Result<Option<SwimP
         body_length: model.body_length(),
         envelope: shape.amplitude_m + half_width,
         travel: 0.5 * frequency_hz * shape.wavelength_m * swim_time,
+    }))
+}
+
+/// The robot's peak surface speed foreseen from a wave gait (m/s), as the sum of bounds on
+/// its parts (the triangle inequality: they need not peak together):
+/// * the wave's lateral speed `A·ω` (the shape model's amplitude; `ω = 2πf`);
+/// * the forward speed, at most the wave speed `f·λ` (η ≤ 1: faster than its own wave only
+///   inside a rigid tube);
+/// * the turning of a segment about its own axis, at most the wave's slope amplitude
+///   `2πA/λ` times `ω`, at the body's half-width.
+///
+/// It ignores the recoil of the whole body and the servo's lag, which make it slower.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct GaitSpeed {
+    pub lateral_m_s: f64,
+    pub forward_m_s: f64,
+    pub turning_m_s: f64,
+}
+
+impl GaitSpeed {
+    pub fn total(&self) -> f64 {
+        self.lateral_m_s + self.forward_m_s + self.turning_m_s
+    }
+}
+
+/// The [`GaitSpeed`] of a scene with the wave controller (`None` for other controllers, whose
+/// motion sandswim cannot foresee).
+pub fn gait_speed(model: &RobotModel, scene: &LoadedScene) -> Result<Option<GaitSpeed>> {
+    let ControllerSection::Wave {
+        frequency_hz,
+        periods_on_body,
+        amplitude_over_wavelength,
+        joint_amplitude_rad,
+        ..
+    } = &scene.scene.controller
+    else {
+        return Ok(None);
+    };
+    let chain = body_chain(model, *periods_on_body);
+    let Some(theta0) = joint_amplitude(
+        &chain,
+        *amplitude_over_wavelength,
+        *joint_amplitude_rad,
+        scene,
+    )?
+    else {
+        return Ok(None);
+    };
+    let shape = chain.shape(theta0);
+    let omega = 2.0 * std::f64::consts::PI * frequency_hz;
+    let half_width = model
+        .body_aabb(&model.body_frame())
+        .map_or(0.0, |(lo, hi)| 0.5 * (hi.y - lo.y));
+    let slope = 2.0 * std::f64::consts::PI * shape.amplitude_m / shape.wavelength_m;
+    Ok(Some(GaitSpeed {
+        lateral_m_s: shape.amplitude_m * omega,
+        forward_m_s: frequency_hz * shape.wavelength_m,
+        turning_m_s: slope * omega * half_width,
     }))
 }
 

@@ -108,7 +108,8 @@ impl Tradeoff {
     /// A scene's dt ladder: dt/2 (reference), dt, 2·dt, 4·dt.
     fn dt_ladder(path: &Path) -> Result<Tradeoff> {
         let scene = LoadedScene::from_file(path, &[])?;
-        let dt = scene.scene.time.dt_s;
+        // (an "auto" step is resolved as a run would: the robot and bed are read)
+        let dt = crate::setup::resolve_time_step(&scene)?.dt_s;
         let base = path
             .file_name()
             .and_then(|n| n.to_str())

@@ -10,8 +10,8 @@ use super::watchdog::{cost_warning, CostEstimate};
 use super::{Bed, DemMedium, DemWorld, DtInfo, WatchdogParams};
 use crate::error::{Error, Result};
 use crate::math::Vector;
-use crate::medium::build::{MediumPlan, SceneContext, SwimPath};
-use crate::medium::grains::overlapping_particles;
+use crate::medium::build::{MediumPlan, SceneContext, StepChoice, SwimPath};
+use crate::medium::grains::{overlapping_particles, GrainLaw};
 use crate::medium::Medium;
 use crate::step::{LinkShapes, LinkState};
 
@@ -72,6 +72,22 @@ pub fn scene_tile(sec: &DemSection, ctx: &SceneContext) -> Result<(Bed, String, 
     Ok((loaded, hash, copies))
 }
 
+/// What the step depends on in `bed`'s grains under `sec`'s law: the lightest grain, the
+/// smallest diameter, and k after `medium.contact` (the same for the DEM and LAMMPS, which run
+/// the same grains and law). The robot removes grains but never the lightest's kind.
+pub fn bed_grain_law(bed: &Bed, sec: &DemSection) -> GrainLaw {
+    let s = &bed.states;
+    let law = sec.run_contact(bed.spec().dem_config(1).contact);
+    GrainLaw {
+        lightest_mass_kg: s
+            .iter()
+            .map(|p| p.density * 4.0 / 3.0 * std::f64::consts::PI * p.radius.powi(3))
+            .fold(f64::INFINITY, f64::min),
+        smallest_diameter_m: 2.0 * s.iter().map(|p| p.radius).fold(f64::INFINITY, f64::min),
+        k: law.k,
+    }
+}
+
 /// Where a DEM scene puts the robot's root: the bed's horizontal centre, or `position_m`'s x, y
 /// when either is non-zero, at the bed surface minus `burial_depth_m` (`position_m`'s z is
 /// ignored).
@@ -111,7 +127,6 @@ pub struct DemPlan {
     pub bed_hash: String,
     source: String,
     gravity_z: f64,
-    dt_s: f64,
     duration_s: f64,
 }
 
@@ -125,21 +140,26 @@ impl DemPlan {
             bed_hash,
             source: ctx.source.to_string(),
             gravity_z: ctx.gravity_m_s2[2],
-            dt_s: ctx.dt_s,
             duration_s: ctx.duration_s,
         })
     }
 
     /// The DEM medium for a robot already placed (`links`, `shapes`): the bed's particles
-    /// minus those overlapping any link shape, with µ_bp, gravity and dt from the scene.
-    pub fn medium(&self, links: &[LinkState], shapes: &[LinkShapes]) -> Result<DemMedium> {
+    /// minus those overlapping any link shape, with µ_bp and gravity from the scene, stepping
+    /// with `step` (under `"auto"` its impacts are watched against the estimate).
+    pub fn medium(
+        &self,
+        links: &[LinkState],
+        shapes: &[LinkShapes],
+        step: &StepChoice,
+    ) -> Result<DemMedium> {
         let (sec, bed) = (&self.section, &self.bed);
         let mut cfg = bed.spec().dem_config(sec.threads);
         cfg.contact = sec.run_contact(cfg.contact);
         cfg.skin = sec.verlet_skin;
         cfg.pair_precision = sec.pair_precision;
         cfg.gravity = -self.gravity_z;
-        cfg.dt = Some(self.dt_s);
+        cfg.dt = Some(step.dt_s);
         let world = DemWorld::new(cfg.clone(), &bed.states)?;
         let remove = overlapping_particles(&world, links, shapes);
         drop(world);
@@ -157,14 +177,23 @@ impl DemPlan {
                 keep.push(*st);
             }
         }
-        DemMedium::new(DemWorld::new(cfg, &keep)?, self.dt_s)
+        let mut medium = DemMedium::new(DemWorld::new(cfg, &keep)?, step.dt_s)?;
+        if let Some(e) = step.estimate.filter(|_| step.auto) {
+            medium.set_assumed_impacts(e);
+        }
+        Ok(medium)
     }
 
-    /// The pre-run cost warning for `particles` grains (see `dem::watchdog::cost_warning`),
-    /// or `None` when the run is estimated under an hour.
-    pub fn cost_warning(&self, particles: usize) -> Option<String> {
+    /// The lightest grain, the smallest diameter and k after the scene's overrides.
+    pub fn grain_law(&self) -> GrainLaw {
+        bed_grain_law(&self.bed, &self.section)
+    }
+
+    /// The pre-run cost warning for `particles` grains stepping with `dt_s` (see
+    /// `dem::watchdog::cost_warning`), or `None` when the run is estimated under an hour.
+    pub fn cost_warning(&self, particles: usize, dt_s: f64) -> Option<String> {
         let (sec, bed) = (&self.section, &self.bed);
-        let steps = (self.duration_s / self.dt_s).round() as u64;
+        let steps = (self.duration_s / dt_s).round() as u64;
         let est = CostEstimate::new(particles, steps, sec.threads);
         let m_min = bed
             .states
@@ -181,7 +210,7 @@ impl DemPlan {
             &est,
             particles,
             self.duration_s,
-            self.dt_s,
+            dt_s,
             info.default_dt,
             sec.threads,
             active_region,
@@ -218,12 +247,21 @@ impl MediumPlan for DemPlan {
         )
     }
 
-    fn build(&self, links: &[LinkState], shapes: &[LinkShapes]) -> Result<Box<dyn Medium>> {
-        Ok(Box::new(self.medium(links, shapes)?))
+    fn grain_law(&self) -> Option<GrainLaw> {
+        Some(DemPlan::grain_law(self))
     }
 
-    fn medium_warnings(&self, medium: &dyn Medium) -> Vec<String> {
-        self.cost_warning(medium.particle_count())
+    fn build(
+        &self,
+        links: &[LinkState],
+        shapes: &[LinkShapes],
+        step: &StepChoice,
+    ) -> Result<Box<dyn Medium>> {
+        Ok(Box::new(self.medium(links, shapes, step)?))
+    }
+
+    fn medium_warnings(&self, medium: &dyn Medium, dt_s: f64) -> Vec<String> {
+        self.cost_warning(medium.particle_count(), dt_s)
             .into_iter()
             .collect()
     }

@@ -17,7 +17,7 @@
 use super::{DemWorld, ForceAt, PairParams};
 use crate::error::{Error, Result};
 use crate::math::Vector;
-use crate::medium::grains::{Coupler, CouplingStats};
+use crate::medium::grains::{Coupler, CouplingStats, ImpactEstimate, ImpactWatch, Impacts};
 use crate::medium::Medium;
 use crate::step::{LinkShapes, LinkState, Wrench};
 
@@ -35,6 +35,8 @@ pub struct DemMedium {
     counts_at_start: Vec<(&'static str, u64)>,
     /// Steps advanced by this process.
     steps_here: u64,
+    /// The fastest impacts against those the step was chosen for.
+    watch: ImpactWatch,
 }
 
 impl DemMedium {
@@ -43,7 +45,9 @@ impl DemMedium {
     pub fn new(mut world: DemWorld, dt: f64) -> Result<DemMedium> {
         world.set_dt(dt)?;
         let law = world.config().contact.body_particle();
+        let watch = ImpactWatch::new(world.grain_law(), dt, None);
         Ok(DemMedium {
+            watch,
             world,
             law,
             coupler: Coupler::default(),
@@ -53,6 +57,11 @@ impl DemMedium {
             counts_at_start: Vec::new(),
             steps_here: 0,
         })
+    }
+
+    /// Judges the run's impacts against what `time.dt_s = "auto"` assumed.
+    pub fn set_assumed_impacts(&mut self, assumed: ImpactEstimate) {
+        self.watch = ImpactWatch::new(self.world.grain_law(), self.world.dt(), Some(assumed));
     }
 
     pub fn world(&self) -> &DemWorld {
@@ -83,6 +92,9 @@ impl Medium for DemMedium {
             .world
             .in_pool(|w| coupler.couple(w, links, shapes, law, out));
         self.coupling_s += start.elapsed().as_secs_f64();
+        let rel_speed = self.last.tunnel.map(|t| t.rel_speed);
+        self.watch
+            .observe_body(rel_speed, self.last.max_overlap_ratio);
         let frac = self.world.config().watchdog.max_tunnel_fraction;
         if let Some(t) = self.last.tunnel.filter(|t| t.trips(frac)) {
             let w = &self.world;
@@ -114,7 +126,19 @@ impl Medium for DemMedium {
         }
         self.steps_here += 1;
         let regions = &self.coupler.regions;
-        self.world.in_pool(|w| w.drift_and_forces(Some(regions)))
+        self.world.in_pool(|w| w.drift_and_forces(Some(regions)))?;
+        let w = &self.world;
+        self.watch
+            .observe_grains(w.last_max_speed(), w.max_overlap_ratio());
+        Ok(())
+    }
+
+    fn impacts(&self) -> Option<Impacts> {
+        Some(self.watch.impacts())
+    }
+
+    fn run_warnings(&self) -> Vec<String> {
+        self.watch.warning().into_iter().collect()
     }
 
     fn active_fraction(&self) -> Option<f64> {
@@ -181,6 +205,7 @@ impl Medium for DemMedium {
             w.put_vec3([hi.x, hi.y, hi.z]);
         }
         self.world.save_state(w);
+        self.watch.save_state(w);
     }
 
     fn restore_state(&mut self, r: &mut crate::binio::Reader<'_>) -> Result<()> {
@@ -200,6 +225,7 @@ impl Medium for DemMedium {
             self.coupler.regions.push((lo, hi));
         }
         self.world.restore_state(r)?;
+        self.watch.restore_state(r)?;
         self.counts_at_start = self.world.work_counts();
         Ok(())
     }

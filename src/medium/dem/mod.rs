@@ -1116,6 +1116,23 @@ impl DemWorld {
     pub fn max_overlap_ratio(&self) -> f64 {
         self.last_overlap.ratio
     }
+    /// What the step depends on in this world's law (`grains::time_step`): the lightest
+    /// grain, the smallest diameter and k.
+    pub fn grain_law(&self) -> crate::medium::grains::GrainLaw {
+        let p = &self.p;
+        crate::medium::grains::GrainLaw {
+            lightest_mass_kg: (0..p.len())
+                .map(|i| p.mass(i))
+                .fold(f64::INFINITY, f64::min),
+            smallest_diameter_m: 2.0 * self.r_min,
+            k: self.cfg.contact.k,
+        }
+    }
+    /// Largest grain speed seen by the last drift (m/s; the half-step velocities, active
+    /// grains), which the step-motion check already reads.
+    pub fn last_max_speed(&self) -> f64 {
+        self.last_drift.vmax2.sqrt()
+    }
     /// Approximate bytes of state per particle (arrays, reference positions, lists).
     pub fn bytes_per_particle(&self) -> f64 {
         let n = self.p.len() as f64;

@@ -368,7 +368,7 @@ pub fn hertz_coulomb_force(
 
 /// Undamped Hertz collision time of `m_eff·δ'' = −k·δ^1.5` at impact speed `v`:
 /// `t_c = 2.9432·δ_max/v` with `δ_max = (5·m_eff·v²/(4k))^(2/5)`. Damping lengthens the real
-/// contact (792 vs 733 µs for 6 mm plastic at 0.1 m/s), so this is the conservative number
+/// contact (792 vs 782 µs for 6 mm plastic at 0.1 m/s), so this is the conservative number
 /// for choosing dt.
 pub fn hertz_collision_time(m_eff: f64, k: f64, v: f64) -> f64 {
     let delta_max = (5.0 * m_eff * v * v / (4.0 * k)).powf(0.4);

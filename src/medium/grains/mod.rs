@@ -8,6 +8,8 @@
 pub mod body_contact;
 pub mod contact;
 pub mod coupling;
+pub mod impact_watch;
+pub mod time_step;
 pub mod view;
 
 pub use body_contact::{body_sphere_contact, contact_force, thinnest_dimension, BodyContact};
@@ -15,4 +17,6 @@ pub use contact::{
     ContactOverrides, ContactParams, PairParams, RollingResistance, TangentialHistory,
 };
 pub use coupling::{overlapping_particles, Coupler, CouplingStats, TunnelCandidate};
+pub use impact_watch::{ImpactWatch, Impacts};
+pub use time_step::{GrainLaw, ImpactEstimate};
 pub use view::{Grain, GrainView, PendingForce};

@@ -8,10 +8,11 @@
 
 use crate::error::{Error, Result};
 use crate::math::Vector;
-use crate::medium::build::{MediumPlan, SceneContext, SwimPath};
-use crate::medium::dem::build::{checked_root_position, scene_tile};
+use crate::medium::build::{MediumPlan, SceneContext, StepChoice, SwimPath};
+use crate::medium::dem::build::{bed_grain_law, checked_root_position, scene_tile};
 use crate::medium::dem::margins::bed_margin_warnings;
 use crate::medium::dem::{Bed, DemSection, PairPrecision};
+use crate::medium::grains::GrainLaw;
 use crate::medium::Medium;
 use crate::step::{LinkShapes, LinkState};
 
@@ -27,7 +28,6 @@ pub struct LammpsPlan {
     bed_hash: String,
     source: String,
     gravity_z: f64,
-    dt_s: f64,
 }
 
 impl LammpsPlan {
@@ -71,7 +71,6 @@ impl LammpsPlan {
             bed_hash,
             source: source.to_string(),
             gravity_z: ctx.gravity_m_s2[2],
-            dt_s: ctx.dt_s,
         })
     }
 }
@@ -97,8 +96,19 @@ impl MediumPlan for LammpsPlan {
         bed_margin_warnings(&self.geometry, start, p.body_length, p.envelope, p.travel)
     }
 
+    /// The DEM's (the same grains under the same law): "auto" gives both engines one step.
+    fn grain_law(&self) -> Option<GrainLaw> {
+        Some(bed_grain_law(&self.tile, &self.section))
+    }
+
+    /// (LAMMPS's grains live in LAMMPS: their impacts are not watched here.)
     #[cfg(feature = "lammps")]
-    fn build(&self, links: &[LinkState], shapes: &[LinkShapes]) -> Result<Box<dyn Medium>> {
+    fn build(
+        &self,
+        links: &[LinkState],
+        shapes: &[LinkShapes],
+        step: &StepChoice,
+    ) -> Result<Box<dyn Medium>> {
         use super::engine::{LammpsBed, LammpsMedium};
         let sec = &self.section;
         // the contact law as the DEM would run it: the bed's, then the scene's overrides
@@ -118,7 +128,7 @@ impl MediumPlan for LammpsPlan {
             sec.tangential_history,
             sec.rolling_resistance,
             -self.gravity_z,
-            self.dt_s,
+            step.dt_s,
             sec.verlet_skin,
             cfg.watchdog.max_tunnel_fraction,
             links,
@@ -128,12 +138,17 @@ impl MediumPlan for LammpsPlan {
     }
 
     #[cfg(not(feature = "lammps"))]
-    fn build(&self, _links: &[LinkState], _shapes: &[LinkShapes]) -> Result<Box<dyn Medium>> {
+    fn build(
+        &self,
+        _links: &[LinkState],
+        _shapes: &[LinkShapes],
+        _step: &StepChoice,
+    ) -> Result<Box<dyn Medium>> {
         unreachable!("LammpsPlan::new refuses the scene without the lammps feature")
     }
 
     /// The DEM's cost warning is for sandswim's own engine; LAMMPS's cost is its own.
-    fn medium_warnings(&self, _medium: &dyn Medium) -> Vec<String> {
+    fn medium_warnings(&self, _medium: &dyn Medium, _dt_s: f64) -> Vec<String> {
         Vec::new()
     }
 }

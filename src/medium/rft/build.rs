@@ -71,7 +71,12 @@ impl MediumPlan for RftPlan {
         }
     }
 
-    fn build(&self, _links: &[LinkState], shapes: &[LinkShapes]) -> Result<Box<dyn Medium>> {
+    fn build(
+        &self,
+        _links: &[LinkState],
+        shapes: &[LinkShapes],
+        _step: &crate::medium::build::StepChoice,
+    ) -> Result<Box<dyn Medium>> {
         let s = &self.section;
         let file = &self.file;
         if file.law.rod().is_some() {
