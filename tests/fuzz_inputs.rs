@@ -700,18 +700,21 @@ fn checkpoint_reader_refuses_truncated_wrong_version_wrong_endianness_corrupt() 
         let e = read_checkpoint(&mut sim, &reseal(b[..cut].to_vec()), "cut").unwrap_err();
         assert!(matches!(e, Error::Input(_)), "resealed cut {cut}: {e}");
     }
+    // (the next version, which this build cannot know)
+    let next = sandswim::checkpoint::VERSION + 1;
     let mut v = b.clone();
-    v[8..12].copy_from_slice(&2u32.to_le_bytes());
-    let e = Checkpoint::from_bytes(&reseal(v), "v2")
+    v[8..12].copy_from_slice(&next.to_le_bytes());
+    let e = Checkpoint::from_bytes(&reseal(v), "next")
         .unwrap_err()
         .to_string();
-    assert!(e.contains("format version 2"), "{e}");
+    assert!(e.contains(&format!("format version {next}")), "{e}");
     let mut be = b.clone();
     be[8..12].reverse();
     let e = Checkpoint::from_bytes(&be, "big-endian")
         .unwrap_err()
         .to_string();
-    assert!(e.contains("format version 16777216"), "{e}");
+    let swapped = u32::from_be_bytes(sandswim::checkpoint::VERSION.to_le_bytes());
+    assert!(e.contains(&format!("format version {swapped}")), "{e}");
     let mut c = b.clone();
     let k = b.len() / 2;
     c[k] ^= 0x10;
