@@ -53,7 +53,7 @@ def test_run_summary_has_eta_and_matches_the_cli(tmp_path, monkeypatch):
     assert set(summary) == set(cli)
     different = {k for k in cli if k not in WALL and summary[k] != cli[k]}
     assert not different, {k: (summary[k], cli[k]) for k in different}
-    assert summary["steps"] == cli["steps"] == 40000
+    assert summary["steps"] == cli["steps"] == 2000  # 2 s at the scene's dt 1e-3 s
 
     # run_scene is `sandswim run` itself: its summary.json and returned dict agree with both
     lib = sandswim.run_scene(SCENE, set=SET, out=tmp_path / "lib")
