@@ -4,7 +4,7 @@
 
 use crate::control::process::{Hello, JointInfo, ProcessController, ProcessSpec, PROTOCOL};
 use crate::control::trajectory::Trajectory;
-use crate::control::wave::shape::Chain;
+use crate::control::wave::shape::{Chain, WaveShape};
 use crate::control::wave::TravelingWave;
 use crate::control::Controller;
 use crate::error::{Error, Result};
@@ -191,10 +191,17 @@ fn joint_amplitude(
     }
 }
 
-/// The [`SwimPath`] of a scene with the wave controller (`None` for other controllers, whose
-/// motion sandswim cannot foresee).
-pub fn swim_path(model: &RobotModel, scene: &LoadedScene) -> Result<Option<SwimPath>> {
-    let s = &scene.scene;
+/// What a wave gait will look like, foreseen from the scene: its frequency and ramp, the
+/// body's wave shape and the body's half-width across its plane. `None` for other
+/// controllers, whose motion sandswim cannot foresee, and for a wave without an amplitude.
+struct ForeseenWave {
+    frequency_hz: f64,
+    ramp_s: f64,
+    shape: WaveShape,
+    half_width: f64,
+}
+
+fn foreseen_wave(model: &RobotModel, scene: &LoadedScene) -> Result<Option<ForeseenWave>> {
     let ControllerSection::Wave {
         frequency_hz,
         periods_on_body,
@@ -202,7 +209,7 @@ pub fn swim_path(model: &RobotModel, scene: &LoadedScene) -> Result<Option<SwimP
         joint_amplitude_rad,
         ramp_s,
         ..
-    } = &s.controller
+    } = &scene.scene.controller
     else {
         return Ok(None);
     };
@@ -216,18 +223,31 @@ pub fn swim_path(model: &RobotModel, scene: &LoadedScene) -> Result<Option<SwimP
     else {
         return Ok(None);
     };
-    let shape = chain.shape(theta0);
     // Across the body, in its plane.
     let half_width = model
         .body_aabb(&model.body_frame())
         .map_or(0.0, |(lo, hi)| 0.5 * (hi.y - lo.y));
+    Ok(Some(ForeseenWave {
+        frequency_hz: *frequency_hz,
+        ramp_s: *ramp_s,
+        shape: chain.shape(theta0),
+        half_width,
+    }))
+}
+
+/// The [`SwimPath`] of a scene with the wave controller (`None` for other controllers, whose
+/// motion sandswim cannot foresee).
+pub fn swim_path(model: &RobotModel, scene: &LoadedScene) -> Result<Option<SwimPath>> {
+    let Some(w) = foreseen_wave(model, scene)? else {
+        return Ok(None);
+    };
     // Upper estimate of the path: η = 0.5 (the sandfish's, above the robot's 0.34) at the
     // wave speed after the ramp-in.
-    let swim_time = (s.time.duration_s - ramp_s).max(0.0);
+    let swim_time = (scene.scene.time.duration_s - w.ramp_s).max(0.0);
     Ok(Some(SwimPath {
         body_length: model.body_length(),
-        envelope: shape.amplitude_m + half_width,
-        travel: 0.5 * frequency_hz * shape.wavelength_m * swim_time,
+        envelope: w.shape.amplitude_m + w.half_width,
+        travel: 0.5 * w.frequency_hz * w.shape.wavelength_m * swim_time,
     }))
 }
 
@@ -256,36 +276,15 @@ impl GaitSpeed {
 /// The [`GaitSpeed`] of a scene with the wave controller (`None` for other controllers, whose
 /// motion sandswim cannot foresee).
 pub fn gait_speed(model: &RobotModel, scene: &LoadedScene) -> Result<Option<GaitSpeed>> {
-    let ControllerSection::Wave {
-        frequency_hz,
-        periods_on_body,
-        amplitude_over_wavelength,
-        joint_amplitude_rad,
-        ..
-    } = &scene.scene.controller
-    else {
+    let Some(w) = foreseen_wave(model, scene)? else {
         return Ok(None);
     };
-    let chain = body_chain(model, *periods_on_body);
-    let Some(theta0) = joint_amplitude(
-        &chain,
-        *amplitude_over_wavelength,
-        *joint_amplitude_rad,
-        scene,
-    )?
-    else {
-        return Ok(None);
-    };
-    let shape = chain.shape(theta0);
-    let omega = 2.0 * std::f64::consts::PI * frequency_hz;
-    let half_width = model
-        .body_aabb(&model.body_frame())
-        .map_or(0.0, |(lo, hi)| 0.5 * (hi.y - lo.y));
-    let slope = 2.0 * std::f64::consts::PI * shape.amplitude_m / shape.wavelength_m;
+    let omega = 2.0 * std::f64::consts::PI * w.frequency_hz;
+    let slope = 2.0 * std::f64::consts::PI * w.shape.amplitude_m / w.shape.wavelength_m;
     Ok(Some(GaitSpeed {
-        lateral_m_s: shape.amplitude_m * omega,
-        forward_m_s: frequency_hz * shape.wavelength_m,
-        turning_m_s: slope * omega * half_width,
+        lateral_m_s: w.shape.amplitude_m * omega,
+        forward_m_s: w.frequency_hz * w.shape.wavelength_m,
+        turning_m_s: slope * omega * w.half_width,
     }))
 }
 
