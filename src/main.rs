@@ -108,7 +108,9 @@ enum Command {
         /// Run only the rungs with index % N == I (I/N); then `--collect` makes the table.
         #[arg(long, value_name = "I/N", conflicts_with = "collect")]
         shard: Option<String>,
-        /// Make tradeoff.csv and the chart from the runs already in OUT, running nothing.
+        /// Make tradeoff.csv and the chart from the runs already in OUT, running nothing. A
+        /// rung with no run directory keeps its row of the tradeoff.csv already in OUT if its
+        /// index, name and overrides match.
         #[arg(long)]
         collect: bool,
     },

@@ -1,7 +1,7 @@
 //! `sandswim tradeoff`: a ladder of cheap floor runs (0.55 s, ≈ 0.2–1 s of wall time each)
 //! with a vacuum rung. Every number of `tradeoff.csv` is checked against the runs' own
 //! `summary.json` (the errors are computed from the runs, not typed), the reference has error 0,
-//! a rung can swap the medium (the vacuum rung), the chart labels each point, sharded + `--collect` gives the same table, and bad study files
+//! a rung can swap the medium (the vacuum rung), the chart labels each point, sharded + `--collect` gives the same table, a rung without its run directory is kept from the earlier table (and only when its overrides match), and bad study files
 //! exit 2 naming the field.
 
 use std::path::Path;
@@ -165,6 +165,65 @@ fn tradeoff_table_is_computed_from_the_runs_and_charted() {
             .collect()
     };
     assert_eq!(keep(&rows2), keep(&rows), "sharded ladder differs");
+
+    // A rung whose run directory is gone is kept from the table already there (the way a rung
+    // is added to a committed chart whose expensive runs were not kept), and says so; its
+    // numbers are the recorded ones, bit for bit as written.
+    std::fs::remove_dir_all(shared.join("run-002")).unwrap();
+    let o = sandswim(&["tradeoff", &file, "--out", s(&shared), "--collect"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("rung 2 ('medium dt') has no run-002/"),
+        "{}",
+        stderr(&o)
+    );
+    let (h3, rows3) = read(&shared.join("tradeoff.csv"));
+    assert_eq!(h3, h);
+    let measured = |r: &Vec<String>| -> Vec<String> {
+        [
+            "name",
+            "dt_s",
+            "wall_time_s",
+            "eta",
+            "forward_speed_m_s",
+            "rel_err_eta",
+        ]
+        .iter()
+        .map(|n| r[c(n)].clone())
+        .collect()
+    };
+    for (a, b) in rows3.iter().zip(&rows2) {
+        assert_eq!(measured(a), measured(b), "a kept row changed");
+    }
+    let sources: Vec<&str> = rows3.iter().map(|r| r[c("source")].as_str()).collect();
+    assert_eq!(
+        sources,
+        [
+            "run-000/summary.json",
+            "run-001/summary.json",
+            "an earlier tradeoff.csv",
+            "run-003/summary.json"
+        ]
+    );
+    // A rung changed since (other overrides) is not matched by the old row: it must be run.
+    let changed = std::fs::read_to_string(&file)
+        .unwrap()
+        .replace("time.dt_s=5e-5", "time.dt_s=6e-5");
+    let changed_file = dir.path().join("changed.toml");
+    std::fs::write(&changed_file, changed).unwrap();
+    let o = sandswim(&[
+        "tradeoff",
+        s(&changed_file),
+        "--out",
+        s(&shared),
+        "--collect",
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("rung 2 ('medium dt') has no summary"),
+        "{}",
+        stderr(&o)
+    );
 }
 
 #[test]

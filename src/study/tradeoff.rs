@@ -26,6 +26,12 @@
 //! `summary.json` files: per rung the cost (wall seconds per simulated second) and η, speed and
 //! their errors relative to the reference's, computed from the runs. `--collect` makes the
 //! table from runs already there (after the shards of a job array), running nothing.
+//!
+//! A rung with no `run-iii/summary.json` may be taken from the `tradeoff.csv` already in `DIR`
+//! when that row has the same index, name and overrides and completed: so one rung can be
+//! added to, or rerun in, a committed chart (with `--shard`) without rerunning the expensive
+//! rungs whose run directories were not kept. The `source` column says where each row came
+//! from.
 
 use crate::error::{Error, Result};
 use crate::fsio::write_atomic;
@@ -153,7 +159,13 @@ pub struct Rung {
     /// Wall time relative to the reference's cost: reference cost / this cost.
     pub speedup: Option<f64>,
     pub overrides: String,
+    /// Where the row came from: `run-iii/summary.json`, or [`KEPT`] (a row of the table that
+    /// was in `DIR` before, for a rung whose run directory is not there).
+    pub source: String,
 }
+
+/// The `source` of a row kept from the previous `tradeoff.csv`.
+pub const KEPT: &str = "an earlier tradeoff.csv";
 
 /// The table: the rungs and which is the reference.
 #[derive(Clone, Debug)]
@@ -185,17 +197,47 @@ fn rel(x: Option<f64>, r: Option<f64>) -> Option<f64> {
 /// Reads every rung's `run-iii/summary.json` and writes `tradeoff.csv` and the chart. Fails
 /// if a rung has no summary (not run yet: a shard missing) or the reference did not complete.
 pub fn collect(t: &Tradeoff, out: &Path) -> Result<TradeoffTable> {
+    let earlier = earlier_rows(&out.join("tradeoff.csv"))?;
     let mut rungs = Vec::new();
     for r in &t.sweep.runs {
-        let p = out.join(format!("run-{:03}", r.index)).join("summary.json");
-        let text = std::fs::read_to_string(&p).map_err(|e| {
-            Error::input(format!(
-                "tradeoff: rung {} ('{}') has no summary ({}: {e}): run it (or its shard) first",
-                r.index,
-                r.label,
-                p.display()
-            ))
-        })?;
+        let run = format!("run-{:03}", r.index);
+        let p = out.join(&run).join("summary.json");
+        let overrides = r.set.join(" ");
+        let text = match std::fs::read_to_string(&p) {
+            Ok(text) => text,
+            Err(e) => {
+                let kept = earlier
+                    .iter()
+                    .find(|k| k.index == r.index && k.name == r.label && k.overrides == overrides);
+                match kept {
+                    Some(k) if k.completed => {
+                        eprintln!(
+                            "tradeoff: rung {} ('{}') has no {run}/: its row is kept from the \
+                             tradeoff.csv already in {} (cost and results as recorded then)",
+                            r.index,
+                            r.label,
+                            out.display()
+                        );
+                        rungs.push(Rung {
+                            source: KEPT.into(),
+                            ..k.clone()
+                        });
+                        continue;
+                    }
+                    _ => {
+                        return Err(Error::input(format!(
+                            "tradeoff: rung {} ('{}') has no summary ({}: {e}) and no \
+                             completed row of the same index, name and overrides in {}: run \
+                             it (or its shard) first",
+                            r.index,
+                            r.label,
+                            p.display(),
+                            out.join("tradeoff.csv").display()
+                        )))
+                    }
+                }
+            }
+        };
         let v: serde_json::Value = serde_json::from_str(&text)
             .map_err(|e| Error::input(format!("tradeoff: {}: {e}", p.display())))?;
         let f = |k: &str| v.get(k).and_then(|x| x.as_f64());
@@ -212,7 +254,8 @@ pub fn collect(t: &Tradeoff, out: &Path) -> Result<TradeoffTable> {
             wall_s_per_sim_s: f("wall_s_per_sim_s").unwrap_or(f64::NAN),
             eta: f("eta"),
             forward_speed_m_s: f("forward_speed_m_s"),
-            overrides: r.set.join(" "),
+            overrides,
+            source: format!("{run}/summary.json"),
             ..Default::default()
         });
     }
@@ -243,7 +286,7 @@ pub fn collect(t: &Tradeoff, out: &Path) -> Result<TradeoffTable> {
 }
 
 /// The columns of `tradeoff.csv`.
-pub const COLUMNS: [&str; 17] = [
+pub const COLUMNS: [&str; 18] = [
     "index",
     "name",
     "reference",
@@ -261,13 +304,65 @@ pub const COLUMNS: [&str; 17] = [
     "rel_err_eta",
     "rel_err_speed",
     "overrides",
+    "source",
 ];
+
+/// The rows of a `tradeoff.csv` written before (none if there is no file): the measured
+/// columns only (the errors and speed-ups are computed again against this table's reference).
+/// A table from before the `source` column reads the same.
+fn earlier_rows(path: &Path) -> Result<Vec<Rung>> {
+    if !path.exists() {
+        return Ok(Vec::new());
+    }
+    let bad = |why: String| Error::input(format!("tradeoff: {}: {why}", path.display()));
+    let mut rd = csv::Reader::from_path(path).map_err(|e| bad(e.to_string()))?;
+    let header: Vec<String> = rd
+        .headers()
+        .map_err(|e| bad(e.to_string()))?
+        .iter()
+        .map(String::from)
+        .collect();
+    let mut rows = Vec::new();
+    for rec in rd.records() {
+        let rec = rec.map_err(|e| bad(e.to_string()))?;
+        let col = |n: &str| {
+            header
+                .iter()
+                .position(|h| h == n)
+                .and_then(|i| rec.get(i))
+                .unwrap_or("")
+                .to_string()
+        };
+        let num = |n: &str| col(n).parse::<f64>().ok();
+        let Ok(index) = col("index").parse::<usize>() else {
+            return Err(bad(format!("row without an index: {rec:?}")));
+        };
+        rows.push(Rung {
+            index,
+            name: col("name"),
+            medium: col("medium"),
+            particles: col("particles").parse().unwrap_or(0),
+            dt_s: num("dt_s").unwrap_or(f64::NAN),
+            completed: col("completed") == "true",
+            error: col("error"),
+            sim_time_s: num("sim_time_s").unwrap_or(0.0),
+            wall_time_s: num("wall_time_s").unwrap_or(0.0),
+            wall_s_per_sim_s: num("wall_s_per_sim_s").unwrap_or(f64::NAN),
+            eta: num("eta"),
+            forward_speed_m_s: num("forward_speed_m_s"),
+            overrides: col("overrides"),
+            ..Default::default()
+        });
+    }
+    Ok(rows)
+}
 
 fn write_csv(path: &Path, rungs: &[Rung], reference: usize) -> Result<()> {
     let mut w = csv::Writer::from_writer(Vec::new());
     let e = |e: csv::Error| Error::run(format!("{}: {e}", path.display()));
     w.write_record(COLUMNS).map_err(e)?;
-    let o = |x: Option<f64>| x.map_or(String::new(), |v| format!("{v:.6e}"));
+    // Shortest round-trip form: a row kept by a later `--collect` reads back the same bits.
+    let o = |x: Option<f64>| x.map_or(String::new(), |v| format!("{v:e}"));
     for r in rungs {
         w.write_record([
             r.index.to_string(),
@@ -280,13 +375,14 @@ fn write_csv(path: &Path, rungs: &[Rung], reference: usize) -> Result<()> {
             r.error.clone(),
             format!("{:.6}", r.sim_time_s),
             format!("{:.3}", r.wall_time_s),
-            format!("{:.6e}", r.wall_s_per_sim_s),
+            format!("{:e}", r.wall_s_per_sim_s),
             o(r.speedup),
             o(r.eta),
             o(r.forward_speed_m_s),
             o(r.rel_err_eta),
             o(r.rel_err_speed),
             r.overrides.clone(),
+            r.source.clone(),
         ])
         .map_err(e)?;
     }
