@@ -194,10 +194,13 @@ fn rel(x: Option<f64>, r: Option<f64>) -> Option<f64> {
     }
 }
 
-/// Reads every rung's `run-iii/summary.json` and writes `tradeoff.csv` and the chart. Fails
-/// if a rung has no summary (not run yet: a shard missing) or the reference did not complete.
+/// Reads every rung's `run-iii/summary.json` and writes `tradeoff.csv` and the chart. A rung
+/// without one keeps its row of the `tradeoff.csv` already in `out` when that row has the same
+/// index, name and overrides and completed. Fails if a rung has neither (not run yet: a shard
+/// missing) or the reference did not complete.
 pub fn collect(t: &Tradeoff, out: &Path) -> Result<TradeoffTable> {
-    let earlier = earlier_rows(&out.join("tradeoff.csv"))?;
+    // read only when a rung needs it: a full run never depends on the table it replaces
+    let mut earlier: Option<Vec<Rung>> = None;
     let mut rungs = Vec::new();
     for r in &t.sweep.runs {
         let run = format!("run-{:03}", r.index);
@@ -206,8 +209,12 @@ pub fn collect(t: &Tradeoff, out: &Path) -> Result<TradeoffTable> {
         let text = match std::fs::read_to_string(&p) {
             Ok(text) => text,
             Err(e) => {
+                if earlier.is_none() {
+                    earlier = Some(earlier_rows(&out.join("tradeoff.csv"))?);
+                }
                 let kept = earlier
                     .iter()
+                    .flatten()
                     .find(|k| k.index == r.index && k.name == r.label && k.overrides == overrides);
                 match kept {
                     Some(k) if k.completed => {
