@@ -47,6 +47,11 @@ pub struct BenchDemArgs {
     /// Arithmetic of the pair law: f64 (the default) or f32 (docs/dem.md "DEM").
     #[arg(long, value_enum, default_value = "f64")]
     pub precision: PairPrecision,
+    /// Instead of the steps, time this many rounds of single-thread force passes of each
+    /// build of the pair kernel in turn on one state of the bed (portable, AVX2 wide, AVX2
+    /// halves: `cpu_shape`), checking that they give the same bits.
+    #[arg(long)]
+    pub probe_kernels: Option<usize>,
 }
 
 pub fn run_bed(args: &BedArgs) -> Result<()> {
@@ -92,6 +97,9 @@ pub fn run_bench(args: &BenchDemArgs) -> Result<()> {
             "--particles, --threads and --repeats must be ≥ 1",
         ));
     }
+    if let Some(rounds) = args.probe_kernels {
+        return probe(args, rounds);
+    }
     let steps = args.steps.unwrap_or((50_000_000 / args.particles).max(200));
     let fusion = if args.separate_passes {
         Fusion::Never
@@ -110,6 +118,37 @@ pub fn run_bench(args: &BenchDemArgs) -> Result<()> {
         println!("{}", serde_json::to_string_pretty(&r).unwrap_or_default());
     } else {
         println!("{r}");
+    }
+    Ok(())
+}
+
+/// `bench dem --probe-kernels ROUNDS`: the kernel builds side by side on one state.
+fn probe(args: &BenchDemArgs, rounds: usize) -> Result<()> {
+    use crate::medium::dem::bench::{cpu_model, probe_kernels, ProbeVariant};
+    use crate::medium::dem::cpu_shape::{kernel_shape, KernelShape};
+    use crate::medium::dem::forces::{kernel_shaped, portable_kernel};
+    let mut variants = vec![ProbeVariant {
+        name: "portable".into(),
+        kernels: portable_kernel(args.precision),
+    }];
+    for shape in [KernelShape::Wide, KernelShape::Halves] {
+        variants.push(ProbeVariant {
+            name: format!("avx2 {}", shape.name()),
+            kernels: kernel_shaped(args.precision, shape),
+        });
+    }
+    let r = probe_kernels(args.particles, &variants, rounds)?;
+    println!(
+        "force passes, {} pair law, CPU {}, chosen shape {}",
+        args.precision.name(),
+        cpu_model(),
+        kernel_shape().name()
+    );
+    for v in &r {
+        println!(
+            "{:40} {:7.2} ns per pair, {:.3} × the first",
+            v.name, v.ns_per_pair, v.ratio_to_first
+        );
     }
     Ok(())
 }

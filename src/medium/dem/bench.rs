@@ -26,6 +26,13 @@ pub struct BenchReport {
     pub particle_steps_per_s: f64,
     /// Each timed segment's rate, in order.
     pub segment_rates: Vec<f64>,
+    /// Particle-steps per second of this process's CPU time (all its threads) over all
+    /// segments: on a shared machine, where other jobs take turns on the cores, the figure
+    /// that wall time over-states least (with one thread it is one core's speed).
+    pub particle_steps_per_cpu_s: Option<f64>,
+    /// The CPU (`/proc/cpuinfo`'s model name) and the pair kernel's shape on it.
+    pub cpu_model: String,
+    pub kernel_shape: &'static str,
     pub bytes_per_particle: f64,
     /// Wall-clock seconds per simulated second.
     pub wall_per_sim_s: f64,
@@ -46,7 +53,9 @@ impl std::fmt::Display for BenchReport {
         write!(
             f,
             "DEM bench: {} particles, {} threads, {} pair law, {} × {} steps in {:.3} s\n\
-             particle-steps/s {:.4e}{}\nbytes/particle {:.0}\nwall s per simulated s {:.1}\n\
+             CPU {}, pair kernel {}\n\
+             particle-steps/s {:.4e}{}\n\
+             particle-steps per CPU second {}\nbytes/particle {:.0}\nwall s per simulated s {:.1}\n\
              neighbour rebuilds {}, mean list length {:.1}\n\
              close-list filters {}, mean close-list length {:.1}\n\
              steps with the drift fused into the force pass {} ({} redone)",
@@ -56,6 +65,8 @@ impl std::fmt::Display for BenchReport {
             self.segment_rates.len(),
             self.steps,
             self.wall_s,
+            self.cpu_model,
+            self.kernel_shape,
             self.particle_steps_per_s,
             if self.segment_rates.len() > 1 {
                 let r: Vec<String> = self
@@ -67,6 +78,8 @@ impl std::fmt::Display for BenchReport {
             } else {
                 String::new()
             },
+            self.particle_steps_per_cpu_s
+                .map_or("(no process clock)".to_string(), |r| format!("{r:.4e}")),
             self.bytes_per_particle,
             self.wall_per_sim_s,
             self.neighbour_rebuilds,
@@ -124,6 +137,7 @@ pub fn bench_dem(
     let repeats = repeats.max(1);
     let mut rates = Vec::with_capacity(repeats);
     let mut wall = 0.0;
+    let cpu0 = process_cpu_s();
     for _ in 0..repeats {
         let t0 = Instant::now();
         w.run(steps)?;
@@ -131,6 +145,7 @@ pub fn bench_dem(
         wall += t;
         rates.push((n * steps) as f64 / t);
     }
+    let cpu = process_cpu_s().zip(cpu0).map(|(b, a)| b - a);
     let median = median(&rates);
     Ok(BenchReport {
         particles: n,
@@ -140,6 +155,13 @@ pub fn bench_dem(
         wall_s: wall,
         particle_steps_per_s: median,
         segment_rates: rates,
+        particle_steps_per_cpu_s: cpu.map(|c| (n * steps * repeats) as f64 / c),
+        cpu_model: cpu_model(),
+        kernel_shape: if precision == PairPrecision::F64 {
+            super::cpu_shape::kernel_shape().name()
+        } else {
+            "f32 (one shape)"
+        },
         bytes_per_particle: w.bytes_per_particle(),
         wall_per_sim_s: n as f64 / (median * w.dt()),
         neighbour_rebuilds: w.rebuild_count() - r0,
@@ -149,6 +171,120 @@ pub fn bench_dem(
         fused_steps: w.fused_step_counts().0 - s0,
         fused_redos: w.fused_step_counts().1 - d0,
     })
+}
+
+/// One build of the force pass, timed by [`probe_kernels`].
+pub struct ProbeVariant {
+    pub name: String,
+    pub kernels: super::forces::Kernels,
+}
+
+/// What [`probe_kernels`] measured for one variant: the median time of its force passes per
+/// close-list entry, and the median over rounds of its time against the first variant's in
+/// the same round.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct ProbeResult {
+    pub name: String,
+    pub ns_per_pair: f64,
+    pub ratio_to_first: f64,
+}
+
+/// Times whole force passes (one thread, walls included, no drift) of several builds of the
+/// kernels on one fixed state of the settled bed (after 50 steps), `rounds` rounds of one
+/// pass of each in turn, so that the machine's drifting speed (up to 1.5× within a minute on
+/// the shared VMs) cancels in each round's ratios. Each variant must give the same forces
+/// bit for bit: this is checked after every pass, so a probe of a wrong kernel fails.
+pub fn probe_kernels(
+    particles: usize,
+    variants: &[ProbeVariant],
+    rounds: usize,
+) -> Result<Vec<ProbeResult>> {
+    let base = reference_bed()?;
+    let (rx, ry) = factors(particles, base.states.len());
+    let bed = base.replicate(rx, ry)?;
+    let mut cfg = bed.spec().dem_config(1);
+    cfg.dt = Some(1e-5);
+    let mut w = DemWorld::new(cfg, &bed.states)?;
+    w.run(50)?;
+    let r_min = w
+        .particles()
+        .radius
+        .iter()
+        .copied()
+        .fold(f64::INFINITY, f64::min);
+    let ctx = super::ctx_of(w.config(), r_min);
+    let nl = w.force_list();
+    let mut p = w.particles().clone();
+    let mut first_bits: Option<Vec<u64>> = None;
+    let mut times = vec![Vec::with_capacity(rounds); variants.len()];
+    for _ in 0..rounds.max(1) {
+        for (v, t) in variants.iter().zip(&mut times) {
+            let t0 = Instant::now();
+            super::forces::compute_with(v.kernels, &mut p, nl, &ctx, None, false);
+            t.push(t0.elapsed().as_secs_f64());
+            let bits: Vec<u64> = p
+                .force
+                .iter()
+                .chain(&p.torque)
+                .flat_map(|a| [a.x, a.y, a.z])
+                .map(f64::to_bits)
+                .collect();
+            match &first_bits {
+                None => first_bits = Some(bits),
+                Some(b) if *b != bits => {
+                    return Err(crate::error::Error::input(format!(
+                        "kernel {} gives other forces than {}",
+                        v.name, variants[0].name
+                    )))
+                }
+                Some(_) => {}
+            }
+        }
+    }
+    let pairs = (nl.entries.len() + nl.far_e.len()).max(1) as f64;
+    Ok(variants
+        .iter()
+        .zip(&times)
+        .map(|(v, t)| {
+            let ratios: Vec<f64> = t.iter().zip(&times[0]).map(|(a, b)| a / b).collect();
+            ProbeResult {
+                name: v.name.clone(),
+                ns_per_pair: median(t) * 1e9 / pairs,
+                ratio_to_first: median(&ratios),
+            }
+        })
+        .collect())
+}
+
+/// CPU seconds used by this process, all threads (`None` where there is no such clock).
+fn process_cpu_s() -> Option<f64> {
+    #[cfg(unix)]
+    {
+        let mut ts = libc::timespec {
+            tv_sec: 0,
+            tv_nsec: 0,
+        };
+        // SAFETY: `ts` is a valid, writable timespec; the call only writes it.
+        let rc = unsafe { libc::clock_gettime(libc::CLOCK_PROCESS_CPUTIME_ID, &mut ts) };
+        (rc == 0).then_some(ts.tv_sec as f64 + ts.tv_nsec as f64 * 1e-9)
+    }
+    #[cfg(not(unix))]
+    {
+        None
+    }
+}
+
+/// The CPU's model name from `/proc/cpuinfo` ("unknown" elsewhere).
+pub fn cpu_model() -> String {
+    std::fs::read_to_string("/proc/cpuinfo")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("model name"))
+                .and_then(|l| l.split(':').nth(1))
+                .map(|m| m.trim().to_string())
+        })
+        .unwrap_or_else(|| "unknown".to_string())
 }
 
 /// Median (mean of the middle two for an even count).

@@ -375,30 +375,50 @@ pub struct Kernels {
 
 /// The kernels for this CPU and precision. For either precision both builds execute the same
 /// IEEE operations in the same order (no fused multiply-add: Rust never contracts), so
-/// results are bitwise identical.
+/// results are bitwise identical; so do both shapes of the AVX2 f64 kernel
+/// ([`cpu_shape::kernel_shape`](super::cpu_shape::kernel_shape) picks the one for the CPU).
 pub fn kernel(precision: PairPrecision) -> Kernels {
+    kernel_shaped(precision, super::cpu_shape::kernel_shape())
+}
+
+/// [`kernel`] with the AVX2 f64 kernel in a given shape (the f32 one has one shape).
+pub fn kernel_shaped(precision: PairPrecision, shape: super::cpu_shape::KernelShape) -> Kernels {
     #[cfg(target_arch = "x86_64")]
     {
+        use super::cpu_shape::KernelShape;
         use super::forces_avx2::{far_pairs_avx2, strip_avx2};
         if std::arch::is_x86_feature_detected!("avx2") {
             // SAFETY (each closure): AVX2 support was checked at run time just above; the
             // caller keeps the slot-range promise of `Kernel` / `FarKernel`.
-            return match precision {
-                PairPrecision::F64 => Kernels {
+            return match (precision, shape) {
+                (PairPrecision::F64, KernelShape::Wide) => Kernels {
                     strip: |lo, hi, inp, nl, c, out| unsafe {
-                        strip_avx2::<false>(lo, hi, inp, nl, c, out)
+                        strip_avx2::<false, false>(lo, hi, inp, nl, c, out)
                     },
-                    far: |inp, nl, c, out| unsafe { far_pairs_avx2::<false>(inp, nl, c, out) },
+                    far: |inp, nl, c, out| unsafe {
+                        far_pairs_avx2::<false, false>(inp, nl, c, out)
+                    },
                 },
-                PairPrecision::F32 => Kernels {
+                (PairPrecision::F64, KernelShape::Halves) => Kernels {
                     strip: |lo, hi, inp, nl, c, out| unsafe {
-                        strip_avx2::<true>(lo, hi, inp, nl, c, out)
+                        strip_avx2::<false, true>(lo, hi, inp, nl, c, out)
                     },
-                    far: |inp, nl, c, out| unsafe { far_pairs_avx2::<true>(inp, nl, c, out) },
+                    far: |inp, nl, c, out| unsafe {
+                        far_pairs_avx2::<false, true>(inp, nl, c, out)
+                    },
+                },
+                (PairPrecision::F32, _) => Kernels {
+                    strip: |lo, hi, inp, nl, c, out| unsafe {
+                        strip_avx2::<true, false>(lo, hi, inp, nl, c, out)
+                    },
+                    far: |inp, nl, c, out| unsafe {
+                        far_pairs_avx2::<true, false>(inp, nl, c, out)
+                    },
                 },
             };
         }
     }
+    let _ = shape;
     portable_kernel(precision)
 }
 
@@ -801,24 +821,35 @@ mod tests {
     }
 
     /// The AVX2 build of the kernel must agree bitwise with the portable one, in either
-    /// precision, so results do not depend on the CPU either.
+    /// precision and either shape, so results do not depend on the CPU either.
     #[test]
     fn dispatched_kernel_matches_portable_kernel_bitwise() {
+        use crate::medium::dem::cpu_shape::KernelShape;
         let w = stirred_reference();
         let nl = w.force_list();
         assert!(nl.strip_count() > 4, "{} strips", nl.strip_count());
         assert!(!nl.far_e.is_empty(), "periodic bed has wrapping pairs");
-        for precision in [PairPrecision::F64, PairPrecision::F32] {
+        let cases = [
+            (PairPrecision::F64, KernelShape::Wide),
+            (PairPrecision::F64, KernelShape::Halves),
+            (PairPrecision::F32, KernelShape::Wide),
+        ];
+        for (precision, shape) in cases {
             let mut ctx = crate::medium::dem::ctx_of(w.config(), 0.003);
             ctx.precision = precision;
             let mut a = w.particles().clone();
             let mut b = a.clone();
-            let wa = compute_with(kernel(precision), &mut a, nl, &ctx, None, false);
+            let kern = kernel_shaped(precision, shape);
+            let wa = compute_with(kern, &mut a, nl, &ctx, None, false);
             let wb = compute_with(portable_kernel(precision), &mut b, nl, &ctx, None, false);
-            assert_eq!(wa.ratio.to_bits(), wb.ratio.to_bits(), "{precision:?}");
-            assert_eq!(wa.slot, wb.slot, "{precision:?}");
-            assert_eq!(bits(&a.force), bits(&b.force), "{precision:?}");
-            assert_eq!(bits(&a.torque), bits(&b.torque), "{precision:?}");
+            assert_eq!(
+                wa.ratio.to_bits(),
+                wb.ratio.to_bits(),
+                "{precision:?} {shape:?}"
+            );
+            assert_eq!(wa.slot, wb.slot, "{precision:?} {shape:?}");
+            assert_eq!(bits(&a.force), bits(&b.force), "{precision:?} {shape:?}");
+            assert_eq!(bits(&a.torque), bits(&b.torque), "{precision:?} {shape:?}");
             assert!(a.force.iter().filter(|f| f.vec().length() > 0.0).count() > a.len() / 2);
         }
     }

@@ -101,13 +101,52 @@ unsafe fn add_lane(v: *mut f64, s: usize, a: __m256d, sub: bool) {
     _mm256_store_pd(p, r);
 }
 
+/// Lane by lane (x, y) and z of (x, y, z) registers: the (x, y) as a 128-bit register, z in
+/// the low half of one, without a permute across the 256-bit halves (`cpu_shape`: on Zen 1
+/// [`lanes`]' two `vperm2f128` per vector were 16 µops).
+#[inline(always)]
+pub(super) unsafe fn half_lanes([x, y, z]: [__m256d; 3]) -> [(__m128d, __m128d); 4] {
+    let (xl, yl, zl) = (
+        _mm256_castpd256_pd128(x),
+        _mm256_castpd256_pd128(y),
+        _mm256_castpd256_pd128(z),
+    );
+    let (xh, yh, zh) = (
+        _mm256_extractf128_pd::<1>(x),
+        _mm256_extractf128_pd::<1>(y),
+        _mm256_extractf128_pd::<1>(z),
+    );
+    [
+        (_mm_unpacklo_pd(xl, yl), zl),
+        (_mm_unpackhi_pd(xl, yl), _mm_unpackhi_pd(zl, zl)),
+        (_mm_unpacklo_pd(xh, yh), zh),
+        (_mm_unpackhi_pd(xh, yh), _mm_unpackhi_pd(zh, zh)),
+    ]
+}
+
+/// [`add_lane`] as a 128-bit add of (x, y) and a scalar add of z (the padding untouched):
+/// the same three IEEE additions.
+#[inline(always)]
+unsafe fn add_lane_halves(v: *mut f64, s: usize, (xy, z): (__m128d, __m128d), sub: bool) {
+    let p = v.add(4 * s);
+    let (m, mz) = (_mm_load_pd(p), _mm_load_sd(p.add(2)));
+    let (r, rz) = if sub {
+        (_mm_sub_pd(m, xy), _mm_sub_sd(mz, z))
+    } else {
+        (_mm_add_pd(m, xy), _mm_add_sd(mz, z))
+    };
+    _mm_store_pd(p, r);
+    _mm_store_sd(p.add(2), rz);
+}
+
 /// The strip kernel (see `forces::Kernel`), AVX2 build; the law in f32 with `F32`
-/// (`forces::PairPrecision`).
+/// (`forces::PairPrecision`); the f64 results added in 128-bit halves with `HALVES`
+/// (`cpu_shape::KernelShape`, the same bits).
 ///
 /// # Safety
 /// The CPU must support AVX2; the caller keeps the slot-range promise of `forces::Kernel`.
 #[target_feature(enable = "avx2")]
-pub unsafe fn strip_avx2<const F32: bool>(
+pub unsafe fn strip_avx2<const F32: bool, const HALVES: bool>(
     lo: usize,
     hi: usize,
     inp: PairInput,
@@ -119,7 +158,7 @@ pub unsafe fn strip_avx2<const F32: bool>(
     let worst = if F32 {
         pairs_avx2_f32(&nl.entries[k0..k1], &nl.pair_i[k0..k1], inp, ctx, out)
     } else {
-        pairs_avx2(&nl.entries[k0..k1], &nl.pair_i[k0..k1], inp, ctx, out)
+        pairs_avx2::<HALVES>(&nl.entries[k0..k1], &nl.pair_i[k0..k1], inp, ctx, out)
     };
     wall_and_damping(lo, hi, inp, ctx, out, worst)
 }
@@ -130,7 +169,7 @@ pub unsafe fn strip_avx2<const F32: bool>(
 /// # Safety
 /// The CPU must support AVX2, and no other thread may touch the force/torque arrays meanwhile.
 #[target_feature(enable = "avx2")]
-pub unsafe fn far_pairs_avx2<const F32: bool>(
+pub unsafe fn far_pairs_avx2<const F32: bool, const HALVES: bool>(
     inp: PairInput,
     nl: &NeighbourList,
     ctx: &ForceCtx,
@@ -139,7 +178,7 @@ pub unsafe fn far_pairs_avx2<const F32: bool>(
     if F32 {
         pairs_avx2_f32(&nl.far_e, &nl.far_i, inp, ctx, out)
     } else {
-        pairs_avx2(&nl.far_e, &nl.far_i, inp, ctx, out)
+        pairs_avx2::<HALVES>(&nl.far_e, &nl.far_i, inp, ctx, out)
     }
 }
 
@@ -608,6 +647,31 @@ unsafe fn scatter_quad<const N: usize, const FULL: bool>(
     }
 }
 
+/// [`scatter_quad`] with the results as (x, y, z) registers, added in halves
+/// ([`half_lanes`], [`add_lane_halves`]): the same additions in the same order.
+#[inline(always)]
+unsafe fn scatter_quad_halves<const N: usize, const FULL: bool>(
+    (force, torque): (*mut f64, *mut f64),
+    grp: &Group<N>,
+    q: usize,
+    r: &LawLanes<__m256d>,
+) {
+    let (f, ti, tj) = (half_lanes(r.f), half_lanes(r.ti), half_lanes(r.tj));
+    for l in 0..4 {
+        let m = 4 * q + l;
+        if !FULL && m >= grp.n {
+            break;
+        }
+        let (i, j) = (grp.i[m], grp.j[m]);
+        add_lane_halves(force, i, f[l], false);
+        add_lane_halves(torque, i, ti[l], false);
+        if grp.e[m] & ONE_SIDED == 0 {
+            add_lane_halves(force, j, f[l], true);
+            add_lane_halves(torque, j, tj[l], false);
+        }
+    }
+}
+
 /// What a precision's kernel does per group of `N` pairs in [`three_passes`]; the rest (the
 /// blocks, the passes, the bookkeeping) is shared.
 trait GroupLaw<const N: usize> {
@@ -690,10 +754,10 @@ unsafe fn three_passes<const N: usize, const B: usize, K: GroupLaw<N>>(
     worst.result(pair_i)
 }
 
-/// The f64 law, four pairs a group.
-struct F64Law;
+/// The f64 law, four pairs a group; the results added in halves with `HALVES`.
+struct F64Law<const HALVES: bool>;
 
-impl GroupLaw<4> for F64Law {
+impl<const HALVES: bool> GroupLaw<4> for F64Law<HALVES> {
     type L = __m256d;
 
     #[inline(always)]
@@ -718,6 +782,14 @@ impl GroupLaw<4> for F64Law {
 
     #[inline(always)]
     unsafe fn scatter(out: (*mut f64, *mut f64), grp: &Group<4>, r: &LawLanes<__m256d>) {
+        if HALVES {
+            if grp.n == 4 {
+                scatter_quad_halves::<4, true>(out, grp, 0, r);
+            } else {
+                scatter_quad_halves::<4, false>(out, grp, 0, r);
+            }
+            return;
+        }
         let (f, ti, tj) = (lanes3(r.f), lanes3(r.ti), lanes3(r.tj));
         if grp.n == 4 {
             scatter_quad::<4, true>(out, grp, 0, f, ti, tj);
@@ -727,13 +799,14 @@ impl GroupLaw<4> for F64Law {
     }
 }
 
-/// The f64 kernel: [`three_passes`] with [`F64Law`].
+/// The f64 kernel: [`three_passes`] with [`F64Law`] (its results added in halves with
+/// `HALVES`).
 ///
 /// # Safety
 /// As for the callers: AVX2, and the slots written are not touched by another thread.
 #[target_feature(enable = "avx2")]
 #[inline]
-unsafe fn pairs_avx2(
+unsafe fn pairs_avx2<const HALVES: bool>(
     entries: &[u32],
     pair_i: &[u32],
     inp: PairInput,
@@ -742,7 +815,7 @@ unsafe fn pairs_avx2(
 ) -> (f64, usize) {
     let sh = Shifts::of(ctx);
     let consts = LawConsts::<__m256d>::of(&ctx.pp, super::forces::ramp_slope(&ctx.pp));
-    three_passes::<4, BLOCK, F64Law>(entries, pair_i, &inp, &sh, &consts, out)
+    three_passes::<4, BLOCK, F64Law<HALVES>>(entries, pair_i, &inp, &sh, &consts, out)
 }
 
 /// Groups of four pairs per block of the f64 kernel's passes (a block's normals and slips,

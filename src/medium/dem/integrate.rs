@@ -117,6 +117,21 @@ impl<'a> DriftArrays<'a> {
     /// it says, and no other thread reads or writes the state of slots `lo..hi` meanwhile
     /// (`lo <= hi <= fast.len()` is checked).
     pub unsafe fn drift(&self, lo: usize, hi: usize, st: &DriftStep) -> Drift {
+        self.drift_shaped(lo, hi, st, super::cpu_shape::kernel_shape())
+    }
+
+    /// [`drift`](Self::drift) with the AVX2 build's loads and stores in a given shape
+    /// (`cpu_shape`; the same bits either way).
+    ///
+    /// # Safety
+    /// As for [`drift`](Self::drift).
+    pub unsafe fn drift_shaped(
+        &self,
+        lo: usize,
+        hi: usize,
+        st: &DriftStep,
+        shape: super::cpu_shape::KernelShape,
+    ) -> Drift {
         assert!(lo <= hi && hi <= self.fast.len());
         let n = hi - lo;
         let s = State {
@@ -135,11 +150,14 @@ impl<'a> DriftArrays<'a> {
         #[cfg(target_arch = "x86_64")]
         {
             if std::arch::is_x86_feature_detected!("avx2") {
+                use super::cpu_shape::KernelShape::{Halves, Wide};
+                use super::integrate_avx2::drift_avx2;
                 // SAFETY: AVX2 support was checked just above.
-                return if st.owed {
-                    super::integrate_avx2::drift_avx2::<true>(s, c, lo, st)
-                } else {
-                    super::integrate_avx2::drift_avx2::<false>(s, c, lo, st)
+                return match (st.owed, shape) {
+                    (true, Wide) => drift_avx2::<true, false>(s, c, lo, st),
+                    (false, Wide) => drift_avx2::<false, false>(s, c, lo, st),
+                    (true, Halves) => drift_avx2::<true, true>(s, c, lo, st),
+                    (false, Halves) => drift_avx2::<false, true>(s, c, lo, st),
                 };
             }
         }
@@ -386,8 +404,12 @@ mod tests {
     /// finds the same first non-finite slot.
     #[test]
     fn dispatched_drift_matches_portable_drift_bitwise() {
+        use crate::medium::dem::cpu_shape::KernelShape;
         let n = 4 * 25 + 3;
-        for owed in [false, true] {
+        for (owed, shape) in [false, true]
+            .into_iter()
+            .flat_map(|o| [(o, KernelShape::Wide), (o, KernelShape::Halves)])
+        {
             for bad in [None, Some(57), Some(101)] {
                 let (mut a, x_ref, fast) = random(n, 3);
                 if let Some(s) = bad {
@@ -400,7 +422,9 @@ mod tests {
                     owed,
                 };
                 // SAFETY: one thread, the whole range.
-                let da = unsafe { DriftArrays::new(&mut a, &x_ref, &fast).drift(0, n, &st) };
+                let da = unsafe {
+                    DriftArrays::new(&mut a, &x_ref, &fast).drift_shaped(0, n, &st, shape)
+                };
                 let mut bv = b.clone();
                 let c = Consts {
                     im: &b.inv_mass,
@@ -417,7 +441,7 @@ mod tests {
                 };
                 let db = drift_slice_any(sb, c, 0, &st);
                 b = bv;
-                assert_eq!(bits(&a), bits(&b), "owed {owed}, bad {bad:?}");
+                assert_eq!(bits(&a), bits(&b), "owed {owed}, {shape:?}, bad {bad:?}");
                 assert_eq!(da.bad, bad);
                 assert_eq!(db.bad, bad);
                 if bad.is_none() {

@@ -13,7 +13,7 @@
 
 #![cfg(target_arch = "x86_64")]
 
-use super::forces_avx2::{gather3, lanes};
+use super::forces_avx2::{gather3, half_lanes, lanes};
 use super::integrate::{drift_slice, first_non_finite, Consts, Drift, DriftStep, State};
 use super::particles::Acc;
 use crate::math::Vector;
@@ -42,6 +42,39 @@ unsafe fn load_acc4(p: *const Acc, k: usize) -> (__m256d, __m256d, __m256d) {
     )
 }
 
+/// [`load_acc4`] from each record's (x, y) and z (`cpu_shape::KernelShape::Halves`: no
+/// permute across the 256-bit halves, which on Zen 1 costs 8 µops).
+#[inline(always)]
+unsafe fn load_acc4_halves(p: *const Acc, k: usize) -> (__m256d, __m256d, __m256d) {
+    // (no closures here: with intrinsics inside they became calls that were not inlined)
+    let p = p.add(k) as *const f64;
+    let (a0, a1) = (_mm_load_pd(p), _mm_load_pd(p.add(4)));
+    let (a2, a3) = (_mm_load_pd(p.add(8)), _mm_load_pd(p.add(12)));
+    let z01 = _mm_loadh_pd(_mm_load_sd(p.add(2)), p.add(6));
+    let z23 = _mm_loadh_pd(_mm_load_sd(p.add(10)), p.add(14));
+    (
+        join(_mm_unpacklo_pd(a0, a1), _mm_unpacklo_pd(a2, a3)),
+        join(_mm_unpackhi_pd(a0, a1), _mm_unpackhi_pd(a2, a3)),
+        join(z01, z23),
+    )
+}
+
+/// The 256-bit register of two 128-bit halves (`lo` the lanes 0, 1).
+#[inline(always)]
+unsafe fn join(lo: __m128d, hi: __m128d) -> __m256d {
+    _mm256_insertf128_pd::<1>(_mm256_castpd128_pd256(lo), hi)
+}
+
+/// [`store_vec4`] through `forces_avx2::half_lanes` (no cross-half permute).
+#[inline(always)]
+unsafe fn store_vec4_halves(p: *mut Vector, k: usize, x: __m256d, y: __m256d, z: __m256d) {
+    let p = p.add(k) as *mut f64;
+    for (l, (xy, zl)) in half_lanes([x, y, z]).into_iter().enumerate() {
+        _mm_storeu_pd(p.add(3 * l), xy);
+        _mm_store_sd(p.add(3 * l + 2), zl);
+    }
+}
+
 /// Stores (x, y, z) registers as four `Vector`s from slot `k` on.
 #[inline(always)]
 unsafe fn store_vec4(p: *mut Vector, k: usize, x: __m256d, y: __m256d, z: __m256d) {
@@ -61,12 +94,13 @@ unsafe fn norm2(x: __m256d, y: __m256d, z: __m256d) -> __m256d {
     )
 }
 
-/// `integrate::drift_slice` (slots `lo..lo + xc.len()`), AVX2 build.
+/// `integrate::drift_slice` (slots `lo..lo + xc.len()`), AVX2 build; its force loads and
+/// state stores in 128-bit halves with `HALVES` (`cpu_shape`, the same bits).
 ///
 /// # Safety
 /// The CPU must support AVX2.
 #[target_feature(enable = "avx2")]
-pub(super) unsafe fn drift_avx2<const OWED: bool>(
+pub(super) unsafe fn drift_avx2<const OWED: bool, const HALVES: bool>(
     mut s: State,
     c: Consts,
     lo: usize,
@@ -91,8 +125,11 @@ pub(super) unsafe fn drift_avx2<const OWED: bool>(
     let mut k = 0;
     while k < m {
         let idx = [k, k + 1, k + 2, k + 3];
-        let (fx, fy, fz) = load_acc4(fp, k);
-        let (tx, ty, tz) = load_acc4(tp, k);
+        let ((fx, fy, fz), (tx, ty, tz)) = if HALVES {
+            (load_acc4_halves(fp, k), load_acc4_halves(tp, k))
+        } else {
+            (load_acc4(fp, k), load_acc4(tp, k))
+        };
         let imv = _mm256_loadu_pd(im.add(k));
         let hb = _mm256_mul_pd(hv, _mm256_loadu_pd(ii.add(k)));
         // a = f·m⁻¹ + g, then h·a and hb·t
@@ -123,9 +160,15 @@ pub(super) unsafe fn drift_avx2<const OWED: bool>(
         let px = _mm256_add_pd(px, _mm256_mul_pd(dtv, vx));
         let py = _mm256_add_pd(py, _mm256_mul_pd(dtv, vy));
         let pz = _mm256_add_pd(pz, _mm256_mul_pd(dtv, vz));
-        store_vec4(vp, k, vx, vy, vz);
-        store_vec4(wp, k, wx, wy, wz);
-        store_vec4(xp, k, px, py, pz);
+        if HALVES {
+            store_vec4_halves(vp, k, vx, vy, vz);
+            store_vec4_halves(wp, k, wx, wy, wz);
+            store_vec4_halves(xp, k, px, py, pz);
+        } else {
+            store_vec4(vp, k, vx, vy, vz);
+            store_vec4(wp, k, wx, wy, wz);
+            store_vec4(xp, k, px, py, pz);
+        }
         for l in 0..4 {
             _mm256_store_pd(fp.add(k + l) as *mut f64, zero);
             _mm256_store_pd(tp.add(k + l) as *mut f64, zero);

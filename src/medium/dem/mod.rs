@@ -24,6 +24,7 @@ pub mod bench;
 pub mod build;
 pub mod close_list;
 pub mod container;
+pub mod cpu_shape;
 pub mod forces;
 pub mod forces_avx2;
 pub mod grain_view;
