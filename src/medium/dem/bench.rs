@@ -6,6 +6,7 @@
 use super::bed::Bed;
 use super::lammps::read_lammps_bytes;
 use super::{DemWorld, Fusion, PairPrecision};
+use crate::bench::cpu_time::process_cpu_s;
 use crate::error::Result;
 use std::time::Instant;
 
@@ -254,24 +255,6 @@ pub fn probe_kernels(
             }
         })
         .collect())
-}
-
-/// CPU seconds used by this process, all threads (`None` where there is no such clock).
-fn process_cpu_s() -> Option<f64> {
-    #[cfg(unix)]
-    {
-        let mut ts = libc::timespec {
-            tv_sec: 0,
-            tv_nsec: 0,
-        };
-        // SAFETY: `ts` is a valid, writable timespec; the call only writes it.
-        let rc = unsafe { libc::clock_gettime(libc::CLOCK_PROCESS_CPUTIME_ID, &mut ts) };
-        (rc == 0).then_some(ts.tv_sec as f64 + ts.tv_nsec as f64 * 1e-9)
-    }
-    #[cfg(not(unix))]
-    {
-        None
-    }
 }
 
 /// The CPU's model name from `/proc/cpuinfo` ("unknown" elsewhere).
