@@ -9,9 +9,9 @@
 //! and `summary.json` (all but the wall-time fields and the medium's work counts) as the
 //! uninterrupted run.
 
+mod common;
+use common::lattice_bed;
 use sandswim::checkpoint::Checkpoint;
-use sandswim::math::Vector;
-use sandswim::medium::dem::{Bed, BedSpec, ParticleState};
 use sandswim::scene::LoadedScene;
 use sandswim::sim::Simulation;
 use std::path::{Path, PathBuf};
@@ -20,45 +20,6 @@ use std::time::{Duration, Instant};
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
-const SPEC: &str = r#"
-[container]
-size = [0.42, 0.072, 0.3]
-periodic = [true, true]
-[particles]
-diameter = 0.006
-density = 1030.0
-count = 1
-"#;
-
-/// A stack of 6 mm spheres in touching contact, 70 × 12 × 5 on the floor of a periodic
-/// 0.42 × 0.072 m box (4200 spheres before the robot's overlap is removed: more than the 2048
-/// above which the DEM runs on its thread pool).
-fn lattice_bed(dir: &Path) -> (PathBuf, f64) {
-    let mut states = Vec::new();
-    for i in 0..70 {
-        for j in 0..12 {
-            for k in 0..5 {
-                states.push(ParticleState {
-                    pos: Vector::new(
-                        0.003 + 0.006 * i as f64,
-                        0.003 + 0.006 * j as f64,
-                        0.003 + 0.005_999 * k as f64,
-                    ),
-                    vel: Vector::ZERO,
-                    omega: Vector::ZERO,
-                    radius: 0.003,
-                    density: 1030.0,
-                });
-            }
-        }
-    }
-    let spec = BedSpec::from_toml(SPEC, "spec").unwrap();
-    let bed = Bed::from_states(spec, states, "lattice".into());
-    let path = dir.join("lattice.bed");
-    bed.save(&path).unwrap();
-    (path, bed.meta.surface_height)
 }
 
 /// A DEM swim in the lattice: a 20 Hz wave (one cycle = 0.05 s = 5000 steps) so the robot

@@ -9,10 +9,10 @@
 //!   about with a number given too; slower impacts give no warning;
 //! * wrong values and media or controllers that cannot support "auto" are refused by name.
 
+mod common;
+use common::lattice_bed;
 use sandswim::math::{Vector, STANDARD_GRAVITY};
-use sandswim::medium::dem::{
-    Bed, BedSpec, Container, DemConfig, DemMedium, DemWorld, ParticleState,
-};
+use sandswim::medium::dem::{Container, DemConfig, DemMedium, DemWorld, ParticleState};
 use sandswim::medium::grains::time_step::{FAILING_STEPS_PER_COLLISION, STEPS_PER_COLLISION};
 use sandswim::medium::grains::ImpactEstimate;
 use sandswim::medium::Medium;
@@ -120,38 +120,6 @@ fn wrong_values_and_unsupported_scenes_are_refused_by_name() {
         .unwrap_err()
         .to_string();
     assert!(e.contains("controller.kind = \"process\""), "{e}");
-}
-
-/// A periodic 0.42 × 0.072 m lattice of 6 mm spheres, 5 deep (tests/checkpoint_resume.rs's).
-fn lattice_bed(dir: &Path) -> (PathBuf, f64) {
-    let spec = "[container]\nsize = [0.42, 0.072, 0.3]\nperiodic = [true, true]\n\
-                [particles]\ndiameter = 0.006\ndensity = 1030.0\ncount = 1\n";
-    let mut states = Vec::new();
-    for i in 0..70 {
-        for j in 0..12 {
-            for k in 0..5 {
-                states.push(ParticleState {
-                    pos: Vector::new(
-                        0.003 + 0.006 * i as f64,
-                        0.003 + 0.006 * j as f64,
-                        0.003 + 0.005_999 * k as f64,
-                    ),
-                    vel: Vector::ZERO,
-                    omega: Vector::ZERO,
-                    radius: 0.003,
-                    density: 1030.0,
-                });
-            }
-        }
-    }
-    let bed = Bed::from_states(
-        BedSpec::from_toml(spec, "spec").unwrap(),
-        states,
-        "l".into(),
-    );
-    let path = dir.join("lattice.bed");
-    bed.save(&path).unwrap();
-    (path, bed.meta.surface_height)
 }
 
 #[test]

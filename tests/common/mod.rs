@@ -86,3 +86,36 @@ pub fn state_bits(w: &DemWorld) -> Vec<u64> {
         .map(f64::to_bits)
         .collect()
 }
+
+/// A stack of 6 mm spheres in touching contact, 70 × 12 × 5 on the floor of a periodic
+/// 0.42 × 0.072 m box (4200 spheres before the robot's overlap is removed: more than the 2048
+/// above which the DEM runs on its thread pool), saved as `dir/lattice.bed`; returns the path
+/// and the bed's surface height.
+pub fn lattice_bed(dir: &std::path::Path) -> (std::path::PathBuf, f64) {
+    use sandswim::medium::dem::{BedSpec, ParticleState};
+    const SPEC: &str = "[container]\nsize = [0.42, 0.072, 0.3]\nperiodic = [true, true]\n\
+                        [particles]\ndiameter = 0.006\ndensity = 1030.0\ncount = 1\n";
+    let mut states = Vec::new();
+    for i in 0..70 {
+        for j in 0..12 {
+            for k in 0..5 {
+                states.push(ParticleState {
+                    pos: Vector::new(
+                        0.003 + 0.006 * i as f64,
+                        0.003 + 0.006 * j as f64,
+                        0.003 + 0.005_999 * k as f64,
+                    ),
+                    vel: Vector::ZERO,
+                    omega: Vector::ZERO,
+                    radius: 0.003,
+                    density: 1030.0,
+                });
+            }
+        }
+    }
+    let spec = BedSpec::from_toml(SPEC, "spec").unwrap();
+    let bed = Bed::from_states(spec, states, "lattice".into());
+    let path = dir.join("lattice.bed");
+    bed.save(&path).unwrap();
+    (path, bed.meta.surface_height)
+}
