@@ -1,6 +1,7 @@
 //! The LAMMPS medium (feature `lammps`) against the native DEM on the same bed, and sandswim
-//! under `mpirun`. Run by `.ci/run` after installing liblammps-dev, libopenmpi-dev and
-//! openmpi-bin: `cargo test --release --features lammps --test lammps`.
+//! under `mpirun`; last, the input script's text. Run by `.ci/run` after installing
+//! liblammps-dev, libopenmpi-dev and openmpi-bin: `cargo test --release --features lammps
+//! --test lammps`.
 //!
 //! Why the tolerances are what they are: both engines start from the same grains with the same
 //! ids (the bed minus the grains inside the robot, written to LAMMPS with 17 digits), the
@@ -13,6 +14,9 @@
 //! steps); the test asks for 1e-12.
 #![cfg(feature = "lammps")]
 
+use sandswim::medium::grains::{ContactParams, RollingResistance, TangentialHistory};
+use sandswim::medium::lammps::engine::LammpsBed;
+use sandswim::medium::lammps::script::input;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -248,4 +252,85 @@ fn the_tangential_spring_reaches_lammps_and_is_the_same_on_one_and_two_ranks() {
         serde_json::from_str(&std::fs::read_to_string(one.join("summary.json")).unwrap()).unwrap();
     assert_eq!(s["medium_parameters"]["tangential_history"], 1.0);
     assert_eq!(s["medium_parameters"]["poisson_ratio"], 0.35);
+}
+
+// The input script as text: the law's coefficients where LAMMPS reads them. (Here rather than in
+// the library's own tests, which would need a second build of the library, with cfg(test).)
+
+fn coeff(script: &str, prefix: &str) -> Vec<String> {
+    let line = script
+        .lines()
+        .find(|l| l.starts_with(prefix))
+        .unwrap_or_else(|| panic!("no `{prefix}` in\n{script}"));
+    line.split_whitespace().map(String::from).collect()
+}
+
+/// The number after `word` in a LAMMPS command.
+fn after(words: &[String], word: &str, k: usize) -> f64 {
+    let i = words.iter().position(|w| w == word).unwrap();
+    words[i + k].parse().unwrap()
+}
+
+#[test]
+fn the_spring_is_mindlin_with_the_hertz_stiffness_of_the_papers_k() {
+    let bed = LammpsBed {
+        states: Vec::new(),
+        size: [0.12, 0.12, 0.2],
+        periodic: [true, false],
+        copies: [3, 1],
+    };
+    let c = ContactParams::default();
+    let (d, rho) = (0.006, 1030.0);
+    let sliding = input("b.data", &bed, &c, None, None, d, rho, 9.81, 4e-5, 0.1);
+    let h = TangentialHistory::default();
+    let spring = input("b.data", &bed, &c, Some(&h), None, d, rho, 9.81, 4e-5, 0.1);
+    // LAMMPS makes the copies, right after reading the bed
+    let lines: Vec<&str> = sliding.lines().collect();
+    let read = lines
+        .iter()
+        .position(|l| l.starts_with("read_data"))
+        .unwrap();
+    assert_eq!(lines[read + 1], "replicate 3 1 1");
+    // without it, the peers' friction ramp, unchanged
+    let pair = coeff(&sliding, "pair_coeff");
+    assert_eq!(after(&pair, "linear_nohistory", 1), c.x_gt);
+    assert_eq!(after(&pair, "linear_nohistory", 2), c.mu_pp);
+    // with it, on grains and on each wall: kt = 3(1 − ν)/(2 − ν)·kn, kn the Hertz prefactor
+    for (prefix, mu) in [
+        ("pair_coeff", c.mu_pp),
+        ("fix floor", c.mu_wall),
+        ("fix wally", c.mu_wall),
+    ] {
+        let w = coeff(&spring, prefix);
+        let kn = after(&w, "hertz", 1);
+        let kt = after(&w, "mindlin", 1);
+        let nu = h.poisson_ratio;
+        let want = 3.0 * (1.0 - nu) / (2.0 - nu);
+        assert!((kt / kn - want).abs() < 1e-12, "{prefix}: {kt} / {kn}");
+        assert_eq!(after(&w, "mindlin", 2), h.damping);
+        assert_eq!(after(&w, "mindlin", 3), mu);
+        assert!(!w.iter().any(|x| x == "linear_nohistory"), "{prefix}");
+    }
+    // rolling resistance: the sds spring and dashpot of a bed contact at δ = 10 µm
+    // (1.5·k·√δ, Gn·√δ) and the scene's µ_roll, on grains and walls
+    let r = RollingResistance { mu: 0.1 };
+    let rolling = input("b.data", &bed, &c, None, Some(&r), d, rho, 9.81, 4e-5, 0.1);
+    for prefix in ["pair_coeff", "fix floor", "fix wally"] {
+        let w = coeff(&rolling, prefix);
+        let kr = after(&w, "sds", 1);
+        assert!(
+            (kr - 1.5 * 2e5 * 1e-5f64.sqrt()).abs() < 1e-9,
+            "{prefix}: {kr}"
+        );
+        assert!((after(&w, "sds", 2) - 5.0 * 1e-5f64.sqrt()).abs() < 1e-15);
+        assert_eq!(after(&w, "sds", 3), 0.1);
+        assert_eq!(
+            after(&w, "linear_nohistory", 2),
+            if prefix == "pair_coeff" {
+                c.mu_pp
+            } else {
+                c.mu_wall
+            }
+        );
+    }
 }

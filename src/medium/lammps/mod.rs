@@ -18,7 +18,7 @@ pub mod engine;
 #[cfg(feature = "lammps")]
 mod ffi;
 #[cfg(feature = "lammps")]
-mod script;
+pub mod script;
 #[cfg(feature = "lammps")]
 mod view;
 
