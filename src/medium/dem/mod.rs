@@ -155,6 +155,11 @@ pub struct DemWorld {
     /// Active slots marked fast at the last close-list filter (their pairs are all kept).
     fast: Vec<bool>,
     close_filters: u64,
+    /// Σ over force passes of the close-list pairs evaluated and of the active particles (the
+    /// pairs per active particle, which set the force pass's cost per active particle; not
+    /// kept in checkpoints, like `partial_rebuilds`).
+    pairs_evaluated: u64,
+    active_evaluated: u64,
     grid: Grid,
     /// The sort key of every slot at the last list install (sorted).
     slot_keys: Vec<u32>,
@@ -278,6 +283,8 @@ impl DemWorld {
             close_budget: CloseBudget::default(),
             fast: Vec::new(),
             close_filters: 0,
+            pairs_evaluated: 0,
+            active_evaluated: 0,
             grid: Grid {
                 n: [1; 3],
                 cell: [1.0; 3],
@@ -499,6 +506,7 @@ impl DemWorld {
             &st,
         );
         self.fused_steps += 1;
+        self.count_pass();
         self.forces_cleared = false;
         if self.after_drift(drift)? {
             self.fused_redos += 1;
@@ -540,10 +548,17 @@ impl DemWorld {
 
     /// Contact and wall forces at the drifted positions (overwrites external forces).
     pub fn compute_forces(&mut self) -> Result<()> {
+        self.count_pass();
         let ctx = ctx_of(&self.cfg, self.r_min);
         let cleared = std::mem::take(&mut self.forces_cleared);
         let worst = forces::compute(&mut self.p, &self.cl, &ctx, self.pool.as_deref(), cleared);
         self.check_overlap(worst)
+    }
+
+    /// Counts a force pass's work (see `pairs_evaluated`).
+    fn count_pass(&mut self) {
+        self.pairs_evaluated += self.cl.pairs() as u64;
+        self.active_evaluated += self.cl.active as u64;
     }
 
     /// Records the force pass's largest overlap and stops the run when it is too large.
@@ -967,6 +982,8 @@ impl DemWorld {
             ("rebuilds_sorting_active_slots_only", self.partial_rebuilds),
             ("rebuilds_for_activity", self.activity_rebuilds),
             ("close_list_filters", self.close_filters),
+            ("close_pairs_evaluated", self.pairs_evaluated),
+            ("active_particles_evaluated", self.active_evaluated),
             ("steps_fused", self.fused_steps),
             ("steps_fused_redone", self.fused_redos),
             ("activity_updates", self.activity_updates),
